@@ -1,0 +1,205 @@
+r"""Rigid-box dynamic equilibrium, wall friction and the smooth bottom stop (both solvers).
+
+The box slides vertically against the end wall, no rotation, per unit width
+(PHYSICS.md, "Body dynamics"):
+
+$$ M \frac{dW}{dt} = -M g + F_z - F_f + R, \qquad \frac{dZ}{dt} = W, \qquad M = \rho_b L H $$
+
+with $F_z$ the vertical fluid force, $F_f$ the wall friction and $R$ the bottom contact.
+
+Implicit coupling (DESIGN.md, choice 2). The solvers supply the fluid force as an affine
+function of the *new* box velocity, $F(W') = F_0 + F_1 W'$ (e.g. from p = p0 + W' p1),
+so the added mass sits in $F_1$ and cannot destabilise the step. The step is
+
+$$ M (W' - W)/\Delta t = -M g + F_z(W') - F_f(W') + R(Z', W'), \quad Z' = Z + \Delta t (W + W')/2 $$
+
+solved for W' by a few scalar Newton steps (nonlinear through friction and contact).
+Free fall is then exact: Z = Z_0 - g t^2 / 2 at every step.
+
+Friction. The box is pressed onto the end wall by the normal force N; the friction is
+$F_f = \mu N s(W')$ with the smooth sign $s(W) = \tanh(W / w_\epsilon)$, so it always opposes
+the motion (friction power $-F_f W' \le 0$) and has gradients. Models of N:
+
+- ``"excess"`` (default): the sub-millimetre gaps around the box hold water at the
+  still-water hydrostatic pressure, so only the excess of the front-face pressure force
+  over its still-water value presses the box on the wall:
+  $N = [F_x - F_x^{hs}]_+$, with $F_x^{hs} = \rho g (d_1^2 - d_2^2)/2$ over the front face
+  wetted at still water. The contact grows with the wetted face through both terms.
+- ``"coulomb"``: the naive model, $N = [F_x]_+$ (stalls the box; for comparison only).
+- ``"none"``: no friction.
+
+$[x]_+$ is a C^1 ramp (exactly 0 for x <= 0). PHYSICS.md explains why the default is not
+the Coulomb model.
+
+Bottom stop. A stiff, critically damped, C^1 penalty that acts over the last
+``stop_length`` (one cell height or one particle spacing) above the flume bottom:
+$R = M [\omega^2 r(c) - 2 \omega W' r'(c)]$, $c = \ell_{stop} - Z'$,
+$\omega = 4 V_{stop} / \ell_{stop}$, with r the C^1 ramp. Its implicit treatment keeps it
+stable; it stops a box arriving at 1 m/s within about 0.1 stop_length of the contact
+level and holds it at rest (static offset $g / \omega^2 \approx 10^{-6}$ m at the paper
+grid). The stop time is the first time the gap falls below stop_length.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+from .scene import G, RHO_WATER
+
+NEWTON_STEPS = 12
+W_EPS = 0.01  # [m s^-1] velocity scale of the smooth sign of the friction
+N_EPS_FRACTION = 1e-3  # ramp width of the normal force, as a fraction of the box weight
+STOP_SPEED = 1.0  # [m s^-1] speed scale of the bottom stop (plan.py uses the same)
+NO_STOP = -1.0  # t_stop before the box has stopped
+
+
+class BodyState(eqx.Module):
+    """z: box bottom above the flume bottom [m]; w: vertical velocity [m s^-1];
+    held: 1.0 once the gap under the box fell below stop_length, else 0.0;
+    t_stop: the time that first happened [s] (NO_STOP = -1 before)."""
+
+    z: jax.Array
+    w: jax.Array
+    held: jax.Array
+    t_stop: jax.Array
+
+
+class FluidForce(eqx.Module):
+    """Fluid force on the box per unit width [N m^-1], affine in the new velocity W':
+
+    fz(W') = fz0 + fz1 W'  vertical (up positive);
+    fx(W') = fx0 + fx1 W'  horizontal on the front face, positive pressing toward the wall;
+    fx_hydro               the still-water hydrostatic value of fx (the gap counter-pressure).
+    """
+
+    fz0: jax.Array
+    fz1: jax.Array
+    fx0: jax.Array
+    fx1: jax.Array
+    fx_hydro: jax.Array
+
+    @classmethod
+    def constant(cls, fz=0.0, fx=0.0, fx_hydro=0.0) -> FluidForce:
+        z = jnp.zeros_like(jnp.asarray(fz))
+        return cls(jnp.asarray(fz), z, jnp.asarray(fx) + z, z, jnp.asarray(fx_hydro) + z)
+
+
+class BodyModel(eqx.Module):
+    """Static description of the box and the stop; mass comes from Params.density."""
+
+    length: float = eqx.field(static=True)
+    height: float = eqx.field(static=True)
+    stop_length: float = eqx.field(static=True)
+    friction_model: str = eqx.field(static=True, default="excess")
+
+    @property
+    def omega_stop(self) -> float:
+        return 4.0 * STOP_SPEED / self.stop_length
+
+
+class BodyForces(eqx.Module):
+    """What acted on the box during a step [N m^-1]: fluid (vertical), friction, contact."""
+
+    fluid: jax.Array
+    friction: jax.Array
+    contact: jax.Array
+    normal: jax.Array
+
+
+def ramp(x, eps):
+    """C^1 positive part: 0 for x <= 0, x^2/(2 eps) for 0 < x < eps, x - eps/2 beyond."""
+    xc = jnp.clip(x, 0.0, eps)
+    return jnp.where(x < eps, xc * xc / (2.0 * eps), x - 0.5 * eps)
+
+
+def ramp_slope(x, eps):
+    """d ramp / dx, continuous, in [0, 1]."""
+    return jnp.clip(x / eps, 0.0, 1.0)
+
+
+def smooth_sign(w, w_eps=W_EPS):
+    """s(W) = tanh(W / w_eps): the direction the friction opposes."""
+    return jnp.tanh(w / w_eps)
+
+
+def still_water_forces(z, depth, length, height, rho=RHO_WATER, g=G):
+    """Hydrostatic forces of still water of `depth` on a box with bottom at z [N m^-1].
+
+    d1 = submergence of the bottom, d2 = of the top (both clipped at 0):
+      vertical (buoyancy):   rho g L (d1 - d2)          (Archimedes)
+      front face (toward the wall): rho g (d1^2 - d2^2) / 2
+    """
+    d1 = jnp.maximum(depth - z, 0.0)
+    d2 = jnp.maximum(depth - z - height, 0.0)
+    return rho * g * length * (d1 - d2), 0.5 * rho * g * (d1 * d1 - d2 * d2)
+
+
+def normal_force(fx, fx_hydro, weight, model: str):
+    """Normal force pressing the box on the end wall (module docstring) [N m^-1]."""
+    eps = N_EPS_FRACTION * weight
+    if model == "excess":
+        return ramp(fx - fx_hydro, eps)
+    if model == "coulomb":
+        return ramp(fx, eps)
+    if model == "none":
+        return jnp.zeros_like(fx)
+    raise ValueError(f"friction_model = {model!r}: allowed 'excess', 'coulomb', 'none'")
+
+
+def contact_force(z_new, w_new, mass, model: BodyModel):
+    """Smooth bottom stop R(Z', W') (module docstring) [N m^-1]."""
+    om = model.omega_stop
+    c = model.stop_length - z_new  # compression of the contact layer
+    eps = 0.1 * model.stop_length
+    return mass * (om * om * ramp(c, eps) - 2.0 * om * w_new * ramp_slope(c, eps))
+
+
+def _balance(w_new, state: BodyState, force: FluidForce, mu, mass, model: BodyModel, dt):
+    """Residual of the implicit body equation and the forces in it."""
+    z_new = state.z + 0.5 * dt * (state.w + w_new)  # trapezoidal position update
+    fz = force.fz0 + force.fz1 * w_new
+    normal = normal_force(force.fx0 + force.fx1 * w_new, force.fx_hydro, mass * G, model.friction_model)
+    friction = mu * normal * smooth_sign(w_new)  # F_f = mu N s(W)
+    contact = contact_force(z_new, w_new, mass, model)
+    residual = mass * (w_new - state.w) / dt + mass * G - fz + friction - contact  # M dW/dt = -Mg + Fz - Ff + R
+    return residual, BodyForces(fluid=fz, friction=friction, contact=contact, normal=normal)
+
+
+def box_mass(params, model: BodyModel):
+    """M = rho_b L H per unit width [kg m^-1]."""
+    return params.density * model.length * model.height
+
+
+def solve_velocity(state: BodyState, force: FluidForce, params, model: BodyModel, dt):
+    """W' from the implicit body equation by Newton steps; returns (W', forces)."""
+    mass = box_mass(params, model)
+    mu = params.friction
+
+    def res(w):
+        return _balance(w, state, force, mu, mass, model, dt)[0]
+
+    def newton(_, w):
+        r, dr = jax.value_and_grad(res)(w)
+        return w - r / dr
+
+    w0 = state.w + dt * (force.fz0 + force.fz1 * state.w - mass * G) / mass  # explicit guess
+    w_new = lax.fori_loop(0, NEWTON_STEPS, newton, w0)
+    return w_new, _balance(w_new, state, force, mu, mass, model, dt)[1]
+
+
+def body_step(state: BodyState, force: FluidForce, params, model: BodyModel, dt, t_new):
+    """Advance the box one step to time t_new; returns (new state, forces)."""
+    w_new, forces = solve_velocity(state, force, params, model, dt)
+    z_new = state.z + 0.5 * dt * (state.w + w_new)
+    stopped_now = (z_new < model.stop_length) & (state.held < 0.5)
+    held = jnp.where(z_new < model.stop_length, jnp.ones_like(state.held), state.held)
+    t_stop = jnp.where(stopped_now, jnp.asarray(t_new, state.t_stop.dtype), state.t_stop)
+    return BodyState(z=z_new, w=w_new, held=held, t_stop=t_stop), forces
+
+
+def body_init(z0, dtype=jnp.float32) -> BodyState:
+    z0 = jnp.asarray(z0, dtype)
+    return BodyState(z=z0, w=jnp.zeros_like(z0), held=jnp.zeros_like(z0), t_stop=jnp.full_like(z0, NO_STOP))

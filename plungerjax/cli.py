@@ -1,0 +1,143 @@
+"""The `plungerjax` command: cases, show, run, export."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+from .errors import PlungerError, SolverNotAvailable
+from .plan import PRESETS, SOLVERS
+
+DEFAULT_CASE = "L10H10P3"
+
+
+def _scene(spec: str, resolution=None, t_end=None):
+    from .scene import load
+
+    scene = load(spec)
+    run = scene.run
+    if resolution is not None:
+        run = dataclasses.replace(run, resolution=resolution)
+    if t_end is not None:
+        run = dataclasses.replace(run, t_end=t_end)
+    return scene.replace(run=run)
+
+
+def cmd_cases(args) -> int:
+    from .scene import CASES, TABLE1, from_name, valid_names
+
+    label = {v: k for k, v in CASES.items()}
+    names = valid_names() if args.all else list(TABLE1)
+    print(f"{'test':<11} {'L [m]':>6} {'h [m]':>6} {'start [m]':>10}  {'Table 1':<8} case")
+    for name in names:
+        s = from_name(name)
+        listed = "yes" if name in TABLE1 else "no"
+        print(f"{name:<11} {s.box.length:>6.2f} {s.water.depth:>6.2f} {s.box.start:>+10.2f}  {listed:<8} "
+              f"{label.get(name, '')}")
+    print(f"\n{len(names)} tests; start = initial box bottom above the still-water level. "
+          "Any L{5,10,15}H{6,10,18,23}{P3,M3,PM0} is valid (--all lists them).")
+    return 0
+
+
+def cmd_show(args) -> int:
+    from .plan import plan
+    from .scenefile import scene_to_toml
+
+    scene = _scene(args.case, args.resolution, args.t_end)
+    if args.toml:
+        sys.stdout.write(scene_to_toml(scene))
+        return 0
+    print(scene_to_toml(scene))
+    print(plan(scene, args.solver).describe())
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .plan import plan
+    from .plots import plot_result
+    from .simulate import simulate
+
+    scene = _scene(args.case, args.resolution, args.t_end)
+    p = plan(scene, args.solver, precision=args.precision)
+    if not args.quiet:
+        print(p.describe(), file=sys.stderr)
+    out = Path(args.out)
+    result = simulate(scene, args.solver, plan=p, progress=False if args.quiet else None, out=out,
+                      checkpoint_every=args.checkpoint_every, resume=args.resume)
+    h5 = out / f"{scene.name}-{args.solver}.h5"
+    png = plot_result(result, out / f"{scene.name}-{args.solver}.png")
+    print(f"wrote {h5}\nwrote {png}")
+    return 0
+
+
+def cmd_export(args) -> int:
+    from .io import read_result, write_gauges_csv
+
+    result = read_result(args.file)
+    if args.gauges_csv is None:
+        print("nothing to export: give --gauges-csv OUT.csv", file=sys.stderr)
+        return 2
+    print(f"wrote {write_gauges_csv(result, args.gauges_csv)}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="plungerjax", description="Simulate the waves made by a box falling into a 2D flume (Yim et al. 2008).")
+    from . import __version__
+
+    ap.add_argument("--version", action="version", version=f"plungerjax {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+    case_help = "a test name (e.g. L10H18P3), a case (I, II, III) or a scene file (.toml)"
+
+    c = sub.add_parser("cases", help="list the Table 1 tests")
+    c.add_argument("--all", action="store_true", help="list every valid name, not just Table 1")
+    c.set_defaults(func=cmd_cases)
+
+    s = sub.add_parser("show", help="print a scene and its plan")
+    s.add_argument("case", nargs="?", default=DEFAULT_CASE, help=case_help)
+    s.add_argument("--resolution", choices=sorted(PRESETS), help="spacing preset (default: the scene's)")
+    s.add_argument("--solver", choices=SOLVERS, default="rans")
+    s.add_argument("--t-end", type=float, help="duration [s]")
+    s.add_argument("--toml", action="store_true", help="print the scene as a scene file")
+    s.set_defaults(func=cmd_show)
+
+    r = sub.add_parser("run", help="run a case and write DIR/<case>-<solver>.h5 and a figure")
+    r.add_argument("case", nargs="?", default=DEFAULT_CASE, help=case_help)
+    r.add_argument("--solver", choices=SOLVERS, default="rans")
+    r.add_argument("--resolution", choices=sorted(PRESETS))
+    r.add_argument("--t-end", type=float, help="duration [s] (default: the scene's, 2 s)")
+    r.add_argument("--precision", choices=("float32", "float64"))
+    r.add_argument("--out", default="results", help="output folder (default: results)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--checkpoint-every", type=int, default=10, metavar="N",
+                   help="write a state checkpoint every N chunks (0: never; default 10)")
+    r.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    r.set_defaults(func=cmd_run)
+
+    e = sub.add_parser("export", help="export a results file")
+    e.add_argument("file", help="a results file (.h5)")
+    e.add_argument("--gauges-csv", metavar="OUT.csv", help="write the gauges in the record format")
+    e.set_defaults(func=cmd_export)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SolverNotAvailable as e:
+        print(f"plungerjax: {e}", file=sys.stderr)
+        return 2
+    except (PlungerError, OSError) as e:
+        print(f"plungerjax: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("plungerjax: interrupted (use --resume to continue from the last checkpoint)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,37 @@
+"""The errors plungerjax raises: each names the field or quantity, its value and the limit."""
+
+from __future__ import annotations
+
+
+class PlungerError(Exception):
+    """Base class of plungerjax's own errors."""
+
+
+class SceneError(PlungerError, ValueError):
+    """An invalid scene: names the field, the value given and the allowed range."""
+
+    def __init__(self, field: str, value, allowed: str):
+        self.field, self.value, self.allowed = field, value, allowed
+        super().__init__(f"{field} = {value!r}: allowed {allowed}")
+
+
+class RecordError(PlungerError, ValueError):
+    """A malformed gauge record: names the file, what is wrong and where."""
+
+    def __init__(self, path, problem: str):
+        self.path, self.problem = str(path), problem
+        super().__init__(f"{path}: {problem}")
+
+
+class SolverNotAvailable(PlungerError, NotImplementedError):
+    """The requested solver is not implemented yet."""
+
+
+class SimulationDiverged(PlungerError, RuntimeError):
+    """A run stopped by a guard: names step, time, quantity, value and limit."""
+
+    def __init__(self, step: int, time: float, quantity: str, value: float, limit: str):
+        self.step, self.time, self.quantity, self.value, self.limit = step, time, quantity, value, limit
+        super().__init__(
+            f"simulation diverged at step {step} (t = {time:.6g} s): {quantity} = {value:.6g}, limit {limit}"
+        )

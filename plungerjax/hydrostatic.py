@@ -1,0 +1,66 @@
+"""The still-water box: the falling box under gravity, wall friction and the hydrostatic
+forces of undisturbed water (no waves, no added mass, no drag).
+
+A reference model, not a wave model: it exercises the body dynamics, the driver and the
+results file end to end, and bounds the real fall from below in time (no water is pushed
+aside). The gauges read eta = 0 by construction. With the "excess" friction model the
+normal force is zero in still water, so friction only acts with `friction_model="coulomb"`.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
+from .errors import SceneError
+from .solver import Observation
+
+
+class HydrostaticState(eqx.Module):
+    t: jax.Array
+    body: BodyState
+    forces: jax.Array  # the last step's (fluid, friction, contact, normal) [N m^-1]
+
+
+class HydrostaticSolver:
+    name = "hydrostatic"
+
+    def __init__(self, scene, plan):
+        if scene.box is None:
+            raise SceneError("box", None, "a box (the hydrostatic solver models only the box)")
+        self.scene, self.plan = scene, plan
+        self.model = BodyModel(length=scene.box.length, height=scene.box.height,
+                               stop_length=plan.stop_length, friction_model=plan.friction_model)
+        self.n_gauges = len(scene.gauges.x)
+
+    def _force(self, z, params) -> FluidForce:
+        fz, fx = still_water_forces(z, params.depth, self.model.length, self.model.height)
+        zero = jnp.zeros_like(fz)
+        return FluidForce(fz0=fz, fz1=zero, fx0=fx, fx1=zero, fx_hydro=fx)
+
+    def init(self, params) -> HydrostaticState:
+        dt = self.plan.dtype
+        body = body_init(params.depth + params.start, dt)
+        return HydrostaticState(t=jnp.zeros((), dt), body=body, forces=jnp.zeros(4, dt))
+
+    def step(self, state: HydrostaticState, params) -> HydrostaticState:
+        t_new = state.t + self.plan.dt
+        body, f = body_step(state.body, self._force(state.body.z, params), params, self.model,
+                            self.plan.dt, t_new)
+        forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(state.forces.dtype)
+        return HydrostaticState(t=t_new, body=body, forces=forces)
+
+    def observe(self, state: HydrostaticState, params) -> Observation:
+        b = state.body
+        volume = params.depth * self.plan.length + 0.0 * b.z  # the water does not move here
+        return Observation(eta=jnp.zeros(self.n_gauges, b.z.dtype), z=b.z, w=b.w, forces=state.forces,
+                           water_volume=volume, diagnostics={"t_stop": b.t_stop})
+
+    def guards(self, state: HydrostaticState, params) -> dict:
+        # the box must not sink through the flume bottom (the stop holds it above)
+        return {"box penetration below the bottom [m]": (-state.body.z, 0.5 * self.plan.stop_length)}
+
+    def fields(self, state) -> dict:
+        return {}

@@ -1,0 +1,358 @@
+"""Results files (HDF5), gauge records (CSV, HDF5), state checkpoints.
+
+Results layout (names other tools may rely on; every dataset has a `units` attribute):
+
+    /                  attrs: scene (JSON), plan (JSON), solver, version, created
+    /gauges/time       (n_t,)            s
+    /gauges/eta        (n_t, n_gauges)   m above the SWL (dam break: above the flume bottom);
+                                         attr x: gauge positions [m] from the end wall
+    /body/time, /body/z (box bottom above the flume bottom, m), /body/w (m/s),
+    /body/forces       (n_t, 4) N/m, attr names = fluid, friction, contact, normal;
+                       attr t_stop (s, -1 if the box never stopped)
+    /diagnostics/time, /diagnostics/water_volume (m^2 per unit width), /diagnostics/<name>
+    /fields/time       (n_snap,) s and /fields/<name> (n_snap, ...) snapshots
+
+Every file is written to a temporary name in the same folder and renamed when complete,
+so a crash never leaves a truncated file under the final name.
+
+Gauge records (`read_records`): CSV with a header `time,0.4,0.85` (time in s, then one
+column per gauge named by its x in m; values in m above the SWL; `#` comment lines; an
+optional `# units: m|cm|mm` line), or a results file.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import equinox as eqx
+import h5py
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .errors import RecordError
+from .plan import Plan
+from .scenefile import scene_from_dict, scene_to_dict
+from .solver import FORCE_NAMES
+
+UNITS = {"time": "s", "eta": "m", "z": "m", "w": "m s^-1", "forces": "N m^-1", "water_volume": "m^2",
+         "t_stop": "s", "x": "m"}
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+class GaugeSeries(eqx.Module):
+    time: jax.Array  # (n_t,) s
+    eta: jax.Array  # (n_t, n_gauges) m
+    x: jax.Array  # (n_gauges,) m
+
+
+class BodySeries(eqx.Module):
+    time: jax.Array
+    z: jax.Array
+    w: jax.Array
+    forces: jax.Array  # (n_t, 4), FORCE_NAMES
+    t_stop: jax.Array  # () s, -1 if not stopped
+
+
+class Diagnostics(eqx.Module):
+    time: jax.Array
+    water_volume: jax.Array
+    extra: dict  # name -> (n_t,) series
+
+
+class Result(eqx.Module):
+    """A run's records; a pytree (arrays) with the scene, plan and solver as static data."""
+
+    gauges: GaugeSeries
+    body: BodySeries
+    diagnostics: Diagnostics
+    fields: dict  # name -> (n_snap, ...) arrays
+    field_time: jax.Array
+    scene: object = eqx.field(static=True)
+    plan: Plan = eqx.field(static=True)
+    solver: str = eqx.field(static=True)
+    version: str = eqx.field(static=True, default="")
+
+    @classmethod
+    def from_observations(cls, obs, scene, plan, solver, snapshots=None) -> Result:
+        n_t = obs.z.shape[-1]
+        time = jnp.arange(n_t, dtype=plan.dtype) * plan.output_dt
+        extra = dict(obs.diagnostics)
+        t_stop = extra.pop("t_stop", None)
+        t_stop = jnp.asarray(-1.0, plan.dtype) if t_stop is None else t_stop[..., -1]
+        snapshots = snapshots or {}
+        keys = sorted(snapshots)
+        names = sorted(snapshots[keys[0]]) if keys else []
+        fields = {n: jnp.stack([jnp.asarray(snapshots[k][n]) for k in keys]) for n in names}
+        return cls(
+            gauges=GaugeSeries(time=time, eta=obs.eta, x=jnp.asarray(scene.gauges.x, plan.dtype)),
+            body=BodySeries(time=time, z=obs.z, w=obs.w, forces=obs.forces, t_stop=t_stop),
+            diagnostics=Diagnostics(time=time, water_volume=obs.water_volume, extra=extra),
+            fields=fields, field_time=jnp.asarray([k * plan.output_dt for k in keys], plan.dtype),
+            scene=scene, plan=plan, solver=solver, version=_version(),
+        )  # fmt: skip
+
+
+@contextmanager
+def atomic_path(path: str | os.PathLike):
+    """Yield a temporary path beside `path`; rename it onto `path` only on success."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _dataset(group, name, data, units):
+    ds = group.create_dataset(name, data=np.asarray(data))
+    ds.attrs["units"] = units
+    return ds
+
+
+def write_result(result: Result, path: str | os.PathLike) -> Path:
+    """Write `result` to `path` (HDF5, atomically); returns the path."""
+    path = Path(path)
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["scene"] = json.dumps(scene_to_dict(result.scene))
+        f.attrs["plan"] = json.dumps(result.plan.to_dict())
+        f.attrs["solver"] = result.solver
+        f.attrs["version"] = result.version
+        f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
+        f.attrs["gauge_origin"] = "x from the end wall the box slides on (assumed; the paper does not say)"
+        g = f.create_group("gauges")
+        _dataset(g, "time", result.gauges.time, "s")
+        _dataset(g, "eta", result.gauges.eta, "m").attrs["x"] = np.asarray(result.gauges.x)
+        b = f.create_group("body")
+        for name in ("time", "z", "w", "forces"):
+            _dataset(b, name, getattr(result.body, name), UNITS[name])
+        b["forces"].attrs["names"] = list(FORCE_NAMES)
+        b.attrs["t_stop"] = float(result.body.t_stop)
+        d = f.create_group("diagnostics")
+        _dataset(d, "time", result.diagnostics.time, "s")
+        _dataset(d, "water_volume", result.diagnostics.water_volume, "m^2")
+        for name, v in result.diagnostics.extra.items():
+            _dataset(d, name, v, UNITS.get(name, "1"))
+        fl = f.create_group("fields")
+        _dataset(fl, "time", result.field_time, "s")
+        for name, v in result.fields.items():
+            _dataset(fl, name, v, UNITS.get(name, "1"))
+    return path
+
+
+def read_result(path: str | os.PathLike) -> Result:
+    """Read a results file back into the `Result` that was written."""
+    with h5py.File(path, "r") as f:
+        scene = scene_from_dict(json.loads(f.attrs["scene"]))
+        plan = Plan.from_dict(json.loads(f.attrs["plan"]))
+        arr = lambda ds: jnp.asarray(ds[()])  # noqa: E731
+        gauges = GaugeSeries(time=arr(f["gauges/time"]), eta=arr(f["gauges/eta"]),
+                             x=jnp.asarray(f["gauges/eta"].attrs["x"]))
+        b = f["body"]
+        body = BodySeries(time=arr(b["time"]), z=arr(b["z"]), w=arr(b["w"]), forces=arr(b["forces"]),
+                          t_stop=jnp.asarray(b.attrs["t_stop"], b["z"].dtype))
+        d = f["diagnostics"]
+        extra = {k: arr(d[k]) for k in d if k not in ("time", "water_volume")}
+        diag = Diagnostics(time=arr(d["time"]), water_volume=arr(d["water_volume"]), extra=extra)
+        fl = f["fields"]
+        fields = {k: arr(fl[k]) for k in fl if k != "time"}
+        return Result(gauges=gauges, body=body, diagnostics=diag, fields=fields, field_time=arr(fl["time"]),
+                      scene=scene, plan=plan, solver=str(f.attrs["solver"]), version=str(f.attrs["version"]))
+
+
+# ---------------------------------------------------------------- gauge records
+
+
+class Records(eqx.Module):
+    """Measured (or exported) gauge series: time (n_t,) s, eta (n_t, n_g) m, x (n_g,) m."""
+
+    time: jax.Array
+    eta: jax.Array
+    x: jax.Array
+    source: str = eqx.field(static=True, default="")
+    note: str = eqx.field(static=True, default="")
+
+
+_UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+PLAUSIBLE_ETA = 1.0  # [m]: a laboratory flume record above this is not in metres
+
+
+def _check_records(path, time, eta, x, expected_x, note) -> Records:
+    if time.size == 0:
+        raise RecordError(path, "no data rows")
+    if not np.all(np.isfinite(time)):
+        i = int(np.flatnonzero(~np.isfinite(time))[0])
+        raise RecordError(path, f"time is NaN/Inf at row {i + 1}")
+    bad = np.flatnonzero(~np.isfinite(eta))
+    if bad.size:
+        r, c = np.unravel_index(bad[0], eta.shape)
+        raise RecordError(path, f"eta at gauge x = {x[c]:g} m is NaN/Inf at row {r + 1} (t = {time[r]:g} s)")
+    dt = np.diff(time)
+    if np.any(dt <= 0):
+        i = int(np.flatnonzero(dt <= 0)[0])
+        kind = "duplicated" if dt[i] == 0 else "not increasing"
+        raise RecordError(path, f"time is {kind} at rows {i + 1}-{i + 2} (t = {time[i]:g}, {time[i + 1]:g} s)")
+    if len(set(np.round(x, 9))) != len(x):
+        raise RecordError(path, f"duplicated gauge columns: {list(x)}")
+    if expected_x is not None:
+        exp = np.asarray(expected_x, float)
+        for xi in x:
+            if not np.any(np.isclose(exp, xi, atol=1e-6)):
+                raise RecordError(path, f"unknown gauge position x = {xi:g} m; the scene's gauges: {list(exp)}")
+        for xe in exp:
+            if not np.any(np.isclose(x, xe, atol=1e-6)):
+                raise RecordError(path, f"missing column for gauge x = {xe:g} m (columns: {list(x)})")
+        order = [int(np.flatnonzero(np.isclose(x, xe, atol=1e-6))[0]) for xe in exp]
+        eta, x = eta[:, order], x[order]
+    return Records(time=jnp.asarray(time), eta=jnp.asarray(eta), x=jnp.asarray(x), source=str(path), note=note)
+
+
+def _units_from_comments(comments: list[str]) -> str | None:
+    for c in comments:
+        body = c.lstrip("#").strip()
+        if body.lower().startswith("units"):
+            unit = body.split(":", 1)[-1].strip().lower()
+            if unit not in _UNIT_SCALE:
+                raise RecordError("", f"unknown units {unit!r} (allowed: m, cm, mm)")
+            return unit
+    return None
+
+
+def _read_csv(path: Path):
+    text = path.read_text()
+    rows, comments, header = [], [], None
+    for n, line in enumerate(text.splitlines(), 1):
+        s = line.strip()
+        if not s:
+            continue
+        if s.startswith("#"):
+            comments.append(s)
+            continue
+        cells = [c.strip() for c in s.split(",")]
+        if header is None:
+            header = cells
+            continue
+        if len(cells) != len(header):
+            raise RecordError(path, f"row at line {n} has {len(cells)} values, the header has {len(header)}")
+        try:
+            rows.append([float(c) for c in cells])
+        except ValueError:
+            raise RecordError(path, f"a value at line {n} is not a number: {s!r}") from None
+    if header is None:
+        raise RecordError(path, "empty file: no header `time,<x1>,<x2>,...`")
+    if header[0].lower() != "time":
+        raise RecordError(path, f"first column is {header[0]!r}; expected `time` (seconds)")
+    if len(header) < 2:
+        raise RecordError(path, "missing gauge columns: the header has only `time`")
+    try:
+        x = np.array([float(h) for h in header[1:]])
+    except ValueError:
+        raise RecordError(path, f"gauge columns must be named by their x in metres, got {header[1:]}") from None
+    data = np.array(rows, float).reshape(-1, len(header))
+    try:
+        unit = _units_from_comments(comments)
+    except RecordError as e:
+        raise RecordError(path, e.problem) from None
+    return data[:, 0], data[:, 1:], x, unit
+
+
+def read_records(path: str | os.PathLike, gauges_x=None) -> Records:
+    """Read a gauge record (CSV or a results HDF5); check it; eta in metres.
+
+    gauges_x: the scene's gauge positions; every column must be one of them and each
+    must have a column (the columns are returned in that order).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise RecordError(path, "no such file")
+    if path.stat().st_size == 0:
+        raise RecordError(path, "empty file")
+    if h5py.is_hdf5(path):
+        with h5py.File(path, "r") as f:
+            if "gauges/eta" not in f or "gauges/time" not in f:
+                raise RecordError(path, "HDF5 without /gauges/time and /gauges/eta (not a results file)")
+            time, eta = f["gauges/time"][()], f["gauges/eta"][()]
+            x = np.asarray(f["gauges/eta"].attrs.get("x", []), float)
+            unit = str(f["gauges/eta"].attrs.get("units", "m"))
+        if eta.ndim != 2 or eta.shape != (time.size, x.size):
+            raise RecordError(path, f"/gauges/eta has shape {eta.shape}, expected ({time.size}, {x.size})")
+    else:
+        time, eta, x, unit = _read_csv(path)
+    note = ""
+    if unit is None:
+        peak = float(np.max(np.abs(eta))) if eta.size and np.all(np.isfinite(eta)) else 0.0
+        if peak > PLAUSIBLE_ETA:
+            guess = "centimetres" if peak < 100 else "millimetres"
+            raise RecordError(path, f"values up to {peak:g} look like {guess}, not metres above the SWL; "
+                                    "convert them or add a `# units: cm` (or mm) line")
+        note = "units: m (no `# units:` line; inferred from magnitudes below 1 m)"
+    else:
+        eta = eta * _UNIT_SCALE[unit]
+        note = f"units: {unit} (declared)"
+    return _check_records(path, np.asarray(time, float), np.asarray(eta, float), x, gauges_x, note)
+
+
+def write_gauges_csv(result: Result, path: str | os.PathLike) -> Path:
+    """The gauges of a result in the record format (atomically)."""
+    path = Path(path)
+    x = np.asarray(result.gauges.x)
+    header = "time," + ",".join(f"{v:g}" for v in x)
+    data = np.column_stack([np.asarray(result.gauges.time), np.asarray(result.gauges.eta)])
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as f:
+            f.write(f"# plungerjax {result.version}: {result.scene.name}, solver {result.solver}\n")
+            f.write("# units: m\n")
+            f.write(header + "\n")
+            np.savetxt(f, data, delimiter=",", fmt="%.9g")
+    return path
+
+
+# ---------------------------------------------------------------- state checkpoints
+
+
+def save_checkpoint(path, state, obs_parts, snapshots, chunks_done: int, plan: Plan) -> None:
+    """The run's state after `chunks_done` chunks, and its records so far (atomically)."""
+    obs = jax.tree_util.tree_map(lambda *a: np.concatenate(a), *obs_parts)
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["plan"] = json.dumps(plan.to_dict())
+        f.attrs["chunks_done"] = chunks_done
+        for i, leaf in enumerate(jax.tree_util.tree_leaves(state)):
+            f[f"state/{i}"] = np.asarray(leaf)
+        for i, leaf in enumerate(jax.tree_util.tree_leaves(obs)):
+            f[f"obs/{i}"] = np.asarray(leaf)
+        for k, fields in snapshots.items():
+            for name, v in fields.items():
+                f[f"snapshots/{k}/{name}"] = np.asarray(v)
+
+
+def load_checkpoint(path, template_state, template_obs, plan: Plan):
+    """(state, [records], snapshots, chunks_done) from a checkpoint of the same plan."""
+    with h5py.File(path, "r") as f:
+        saved = Plan.from_dict(json.loads(f.attrs["plan"]))
+        if saved != plan:
+            diff = {k: (v, getattr(plan, k)) for k, v in saved.to_dict().items() if plan.to_dict()[k] != v}
+            raise RecordError(path, f"checkpoint of a different plan (saved vs now: {diff}); remove it or rerun")
+        leaves, treedef = jax.tree_util.tree_flatten(template_state)
+        state = jax.tree_util.tree_unflatten(
+            treedef, [jnp.asarray(f[f"state/{i}"][()], jnp.asarray(x).dtype) for i, x in enumerate(leaves)])
+        oleaves, otree = jax.tree_util.tree_flatten(template_obs)
+        obs = jax.tree_util.tree_unflatten(otree, [f[f"obs/{i}"][()] for i in range(len(oleaves))])
+        snaps = {}
+        for k in f.get("snapshots", {}):
+            snaps[int(k)] = {n: f[f"snapshots/{k}/{n}"][()] for n in f[f"snapshots/{k}"]}
+        return state, [obs], snaps, int(f.attrs["chunks_done"])
+

@@ -1,0 +1,257 @@
+"""The plan: a scene turned into the static settings of one run.
+
+Everything here fixes array shapes or code paths (domain, spacing, dt, step counts,
+output cadence, precision, physics switches), so the plan is hashable and part of the
+jit cache key. What varies between members of a sweep or is differentiated lives in
+`Params` instead. t = 0 is the release of the box.
+
+Time step (DESIGN.md, choice 5): one fixed dt per run, from a priori bounds on the
+speeds the scene can produce, checked at run time by the driver's guards:
+
+    u_max  = max( sqrt(2 g (h + max(start, 0))),    free fall of the box to the bottom
+                  2 sqrt(g h_w) )                   dam-break front / long-wave scale,
+                                                    h_w the highest water (depth, column)
+    grid:  dt <= C_cfl min(dx, dz) / u_max          advective CFL, C_cfl = 0.5
+           dt <= 0.25 min(dx, dz)^2 / nu            molecular viscous limit
+    SPH:   c0  = 10 u_max                           Mach <= 0.1 (PHYSICS.md, Tait EOS)
+           dt <= 0.2 h / (c0 + u_max)               acoustic CFL
+           dt <= 0.25 sqrt(h / g)                   body-force limit
+    both:  dt <= 1 / omega_stop                     the bottom stop's contact stiffness
+
+dt is then shortened so that an integer number of steps fills one output interval.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+
+from .errors import SceneError
+from .scene import G, NU_WATER, Scene
+
+# Spacings [m]: "paper" is the paper's grid (dx = 5 mm, dz = 2.5 mm) and SPH lattice
+# (dp = 4 mm); "coarse" doubles them, "fine" halves them.
+PRESETS = {
+    "coarse": {"dx": 0.010, "dz": 0.005, "dp": 0.008},
+    "paper": {"dx": 0.005, "dz": 0.0025, "dp": 0.004},
+    "fine": {"dx": 0.0025, "dz": 0.00125, "dp": 0.002},
+}
+SOLVERS = ("rans", "sph", "hydrostatic")
+CFL_GRID = 0.5
+CFL_SPH = 0.2
+H_OVER_DP = 1.3  # SPH smoothing length over particle spacing
+OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)
+STOP_SPEED = 1.0  # [m s^-1] speed scale of the smooth bottom stop (body.py)
+NX_MULTIPLE, NZ_MULTIPLE = 8, 16  # cell counts rounded up so multigrid can coarsen
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Static settings of one run. Lengths in m, times in s.
+
+    solver:          "rans", "sph" or "hydrostatic".
+    length, height:  computational domain (x from the end wall, z from the bottom).
+    dx, dz, nx, nz:  grid spacing and cell counts (grid solver; 0 for SPH).
+    dp, h, c0:       particle spacing, smoothing length, numerical sound speed (SPH; 0 else).
+    dt, n_steps:     the fixed time step and the number of steps.
+    steps_per_output, n_outputs: gauges and body are recorded every steps_per_output steps.
+    snapshot_outputs: output indices (1-based: after that many outputs) of field snapshots.
+    chunk_outputs:   outputs per jitted chunk (guards and progress run between chunks).
+    u_max:           the a priori speed bound dt was chosen from.
+    stop_length:     gap below which the box counts as stopped (one cell height / dp).
+    friction_model:  "excess" (default), "coulomb" or "none" (body.py).
+    turbulence:      "k-epsilon" or "laminar" (grid).
+    outlet:          "radiation" where the domain ends before the flume, else "wall".
+    """
+
+    solver: str
+    resolution: str
+    precision: str
+    length: float
+    height: float
+    dx: float
+    dz: float
+    nx: int
+    nz: int
+    dp: float
+    h: float
+    c0: float
+    dt: float
+    n_steps: int
+    steps_per_output: int
+    n_outputs: int
+    snapshot_outputs: tuple[int, ...]
+    chunk_outputs: int
+    u_max: float
+    stop_length: float
+    friction_model: str = "excess"
+    turbulence: str = "k-epsilon"
+    outlet: str = "radiation"
+
+    @property
+    def t_end(self) -> float:
+        return self.n_steps * self.dt
+
+    @property
+    def output_dt(self) -> float:
+        return self.steps_per_output * self.dt
+
+    @property
+    def dtype(self):
+        import jax.numpy as jnp
+
+        return jnp.float64 if self.precision == "float64" else jnp.float32
+
+    def replace(self, **changes) -> Plan:
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["snapshot_outputs"] = list(self.snapshot_outputs)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Plan:
+        d = dict(d)
+        d["snapshot_outputs"] = tuple(d["snapshot_outputs"])
+        return cls(**d)
+
+    def describe(self) -> str:
+        """A human-readable summary (`plungerjax show`)."""
+        lines = [f"plan ({self.solver}, {self.resolution}, {self.precision}):"]
+        lines.append(f"  domain          {self.length:.4g} m x {self.height:.4g} m, outlet: {self.outlet}")
+        if self.solver == "sph":
+            lines.append(f"  particles       dp = {self.dp * 1e3:.3g} mm, h = {self.h * 1e3:.3g} mm, c0 = {self.c0:.3g} m/s")
+        else:
+            lines.append(f"  grid            {self.nx} x {self.nz} cells, dx = {self.dx * 1e3:.3g} mm, dz = {self.dz * 1e3:.3g} mm")
+        lines.append(f"  time step       dt = {self.dt:.4g} s ({self.n_steps} steps to t = {self.t_end:.4g} s; u_max = {self.u_max:.3g} m/s)")
+        lines.append(f"  output          every {self.steps_per_output} steps ({1 / self.output_dt:.4g} Hz), {self.n_outputs} records")
+        if self.snapshot_outputs:
+            times = ", ".join(f"{k * self.output_dt:.3g}" for k in self.snapshot_outputs)
+            lines.append(f"  snapshots       t = {times} s")
+        lines.append(f"  physics         turbulence: {self.turbulence}, friction: {self.friction_model}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return json.dumps(self.to_dict())
+
+
+def speed_bound(scene: Scene) -> float:
+    """A priori bound on the flow and body speeds [m s^-1] (module docstring)."""
+    w = scene.water
+    water_top = w.depth if w.column is None else w.column.height
+    if w.solitary is not None:
+        water_top += w.solitary.amplitude
+    u = 2.0 * math.sqrt(G * water_top)
+    if scene.box is not None:
+        u = max(u, math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
+    return u
+
+
+def _domain_height(scene: Scene, flume_height: float) -> float:
+    w = scene.water
+    top = w.depth if w.column is None else w.column.height
+    if w.solitary is not None:
+        top += w.solitary.amplitude
+    if scene.box is not None:
+        top = max(top, scene.box_bottom0() + scene.box.height)
+    headroom = max(0.05, 0.6 * max(w.depth, top - scene.box.height if scene.box else top))
+    return min(flume_height, top + headroom)
+
+
+def _domain_length(scene: Scene, solver: str, u_max: float) -> float:
+    x_far = max(scene.gauges.x)
+    if scene.water.column is not None:
+        x_far = max(x_far, scene.water.column.width)
+    if solver == "sph":
+        # no outlet: far-wall reflection must not reach a gauge before t_end
+        c = math.sqrt(G * 1.5 * max(scene.water.depth, 1e-3))
+        x0 = scene.box.length if scene.box else 0.0
+        need = 0.5 * (c * scene.run.t_end + x0 + min(scene.gauges.x)) + 0.05
+        need = max(need, x_far + 0.05)
+    else:
+        need = x_far + OUTLET_BUFFER
+    return min(scene.flume.length, need)
+
+
+def _spacing(scene: Scene, resolution: str) -> dict:
+    r = scene.run
+    if resolution in PRESETS:
+        return dict(PRESETS[resolution])
+    if resolution == "custom":
+        base = dict(PRESETS["paper"])
+        base.update({k: getattr(r, k) for k in ("dx", "dz", "dp") if getattr(r, k) is not None})
+        return base
+    raise SceneError("resolution", resolution, f"one of {sorted(PRESETS)} or explicit dx, dz, dp")
+
+
+def plan(
+    scene: Scene,
+    solver: str = "rans",
+    resolution: str | None = None,
+    precision: str | None = None,
+    t_end: float | None = None,
+    **switches,
+) -> Plan:
+    """Static settings for running `scene` with `solver` (see the module docstring)."""
+    if solver not in SOLVERS:
+        raise SceneError("solver", solver, f"one of {', '.join(SOLVERS)}")
+    resolution = resolution or scene.run.resolution
+    precision = precision or scene.run.precision
+    if precision not in ("float32", "float64"):
+        raise SceneError("precision", precision, "'float32' or 'float64'")
+    t_end = scene.run.t_end if t_end is None else t_end
+    if not t_end > 0:
+        raise SceneError("t_end", t_end, "> 0 s")
+    if t_end != scene.run.t_end:
+        scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end))
+    sp = _spacing(scene, resolution)
+    u_max = speed_bound(scene)
+    length = _domain_length(scene, solver, u_max)
+    height = _domain_height(scene, scene.flume.height)
+
+    if solver == "sph":
+        dx = dz = 0.0
+        nx = nz = 0
+        dp = sp["dp"]
+        h = H_OVER_DP * dp
+        c0 = 10.0 * u_max
+        stop_length = dp
+        dt_max = min(CFL_SPH * h / (c0 + u_max), 0.25 * math.sqrt(h / G))
+    else:
+        dx, dz = sp["dx"], sp["dz"]
+        nx = NX_MULTIPLE * math.ceil(length / dx / NX_MULTIPLE - 1e-9)
+        nz = NZ_MULTIPLE * math.ceil(height / dz / NZ_MULTIPLE - 1e-9)
+        length, height = nx * dx, nz * dz
+        dp = h = c0 = 0.0
+        stop_length = dz
+        dt_max = min(CFL_GRID * min(dx, dz) / u_max, 0.25 * min(dx, dz) ** 2 / NU_WATER)
+    omega_stop = 4.0 * STOP_SPEED / stop_length  # body.py, smooth stop
+    dt_max = min(dt_max, 1.0 / omega_stop)
+
+    output_dt = 1.0 / scene.run.output_rate
+    steps_per_output = max(1, math.ceil(output_dt / dt_max - 1e-9))
+    dt = output_dt / steps_per_output
+    n_outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
+    snaps = tuple(sorted({int(round(t / output_dt)) for t in scene.run.snapshots}))
+    outlet = "radiation" if length < scene.flume.length - 1e-12 else "wall"
+    fields = dict(
+        solver=solver, resolution=resolution, precision=precision, length=length, height=height,
+        dx=dx, dz=dz, nx=nx, nz=nz, dp=dp, h=h, c0=c0, dt=dt,
+        n_steps=n_outputs * steps_per_output, steps_per_output=steps_per_output,
+        n_outputs=n_outputs, snapshot_outputs=snaps, chunk_outputs=min(10, n_outputs),
+        u_max=u_max, stop_length=stop_length, outlet=outlet,
+    )  # fmt: skip
+    allowed = {"friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),
+               "outlet": ("radiation", "wall"), "chunk_outputs": None}
+    for key, value in switches.items():
+        if key not in allowed:
+            raise SceneError(key, value, f"a plan switch: {', '.join(allowed)}")
+        if allowed[key] is not None and value not in allowed[key]:
+            raise SceneError(key, value, f"one of {', '.join(allowed[key])}")
+        fields[key] = value
+    if not 1 <= fields["chunk_outputs"]:
+        raise SceneError("chunk_outputs", fields["chunk_outputs"], ">= 1")
+    return Plan(**fields)

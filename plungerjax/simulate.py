@@ -1,0 +1,234 @@
+"""The run driver: `step(state, params)` scanned in chunks, observed, guarded.
+
+Two ways through the same step:
+
+- `run`: the host loop for one case. Jitted chunks of `chunk_outputs` records; between
+  chunks it checks the guards (NaN/Inf in the state, and the solver's limits, recorded at
+  every output), updates the progress bar, takes field snapshots and, if asked, writes a
+  state checkpoint from which `resume=True` continues with identical results.
+- `rollout`: one pure, traceable function for `jax.grad`, `jax.vmap` and `jax.jit`.
+  With `checkpoint=True` it nests scans (segments of outputs, outputs of steps) with
+  `jax.checkpoint` on both levels, so reverse mode keeps about sqrt(n_outputs) + n_outputs /
+  sqrt(n_outputs) + steps_per_output states instead of one per step.
+
+`simulate(scene, solver, params, plan)` picks `run` for concrete params and `rollout`
+when it is being traced (under grad, vmap or jit), and returns a `Result` either way.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time as _time
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+
+from .errors import SimulationDiverged
+from .progress import ProgressBar
+from .solver import Observation
+
+
+def _advance(solver, state, params, n_steps: int):
+    return lax.fori_loop(0, n_steps, lambda _, s: solver.step(s, params), state)
+
+
+def _finite(state) -> jax.Array:
+    leaves = [jnp.all(jnp.isfinite(x)) for x in jax.tree_util.tree_leaves(state)
+              if jnp.issubdtype(jnp.asarray(x).dtype, jnp.inexact)]
+    return jnp.all(jnp.stack(leaves)) if leaves else jnp.asarray(True)
+
+
+def _guard_values(solver, state, params):
+    """(finite flag, guard values); the limits are static floats, read by guard_limits."""
+    g = solver.guards(state, params)
+    return _finite(state), {k: jnp.asarray(v[0]) for k, v in g.items()}
+
+
+def _record(solver, state, params):
+    return solver.observe(state, params), _guard_values(solver, state, params)
+
+
+def _chunk_fn(solver, n_out: int, steps_per_output: int):
+    """Jitted: advance n_out records; return the state, observations and guard values."""
+
+    def frame(state, params):
+        state = _advance(solver, state, params, steps_per_output)
+        return state, _record(solver, state, params)
+
+    @jax.jit
+    def chunk(state, params):
+        return lax.scan(lambda s, _: frame(s, params), state, None, length=n_out)
+
+    return chunk
+
+
+def rollout(solver, params, plan, state=None, checkpoint: bool = True):
+    """Pure: the initial record plus plan.n_outputs records; (final state, obs, guards).
+
+    Every leaf of the returned observations has a leading axis of n_outputs + 1.
+    """
+    state = solver.init(params) if state is None else state
+    spo, n = plan.steps_per_output, plan.n_outputs
+
+    def frame(s, _):
+        s = _advance(solver, s, params, spo)
+        return s, _record(solver, s, params)
+
+    if checkpoint:
+        frame = jax.checkpoint(frame)
+    seg = max(1, int(round(math.sqrt(n)))) if checkpoint else n
+    n_seg, rest = divmod(n, seg)
+
+    def segment(s, _):
+        return lax.scan(frame, s, None, length=seg)
+
+    if checkpoint:
+        segment = jax.checkpoint(segment)
+    first = _record(solver, state, params)
+    state, recs = lax.scan(segment, state, None, length=n_seg)
+    recs = jax.tree_util.tree_map(lambda a: a.reshape((n_seg * seg,) + a.shape[2:]), recs)
+    parts = [jax.tree_util.tree_map(lambda a: a[None], first), recs]
+    if rest:
+        state, tail = lax.scan(frame, state, None, length=rest)
+        parts.append(tail)
+    recs = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a), *parts)
+    return state, recs[0], recs[1]
+
+
+def guard_limits(solver, params) -> dict:
+    state = solver.init(params)  # limits are static floats; the values are ignored here
+    return {k: float(v[1]) for k, v in solver.guards(state, params).items()}
+
+
+def check_guards(finite, values, limits, plan, offset: int = 0) -> None:
+    """Raise SimulationDiverged at the first record that breaks a guard."""
+    finite = np.asarray(finite)
+    bad = [np.flatnonzero(~finite)]
+    for name, v in values.items():
+        v = np.asarray(v)
+        bad.append(np.flatnonzero(~(v <= limits[name])))
+    first = min((b[0] for b in bad if b.size), default=None)
+    if first is None:
+        return
+    k = offset + int(first)
+    step, t = k * plan.steps_per_output, k * plan.output_dt
+    if not finite[first]:
+        raise SimulationDiverged(step, t, "state", float("nan"), "finite (NaN or Inf found)")
+    for name, v in values.items():
+        v = np.asarray(v)
+        if not v[first] <= limits[name]:
+            raise SimulationDiverged(step, t, name, float(v[first]), f"<= {limits[name]:.6g}")
+
+
+def _chunk_plan(plan) -> list[int]:
+    """Chunk lengths (in records) covering n_outputs, ending at every snapshot."""
+    ends = set(range(plan.chunk_outputs, plan.n_outputs, plan.chunk_outputs))
+    ends |= {k for k in plan.snapshot_outputs if 0 < k < plan.n_outputs}
+    ends = sorted(ends | {plan.n_outputs})
+    return [b - a for a, b in zip([0] + ends[:-1], ends)]
+
+
+def run(solver, params, plan, *, progress=None, checkpoint_path=None, checkpoint_every: int = 0,
+        resume: bool = False, stop_after_chunks: int | None = None):
+    """Host-driven run; returns (final state, observations, snapshots {output index: fields}).
+
+    checkpoint_path / checkpoint_every: write the state every N chunks (atomically);
+    resume: continue from checkpoint_path if it exists. stop_after_chunks: stop early
+    (for testing interruption) after that many chunks, having written the checkpoint.
+    """
+    from .io import load_checkpoint, save_checkpoint
+
+    limits = guard_limits(solver, params)
+    state = solver.init(params)
+    rec = _record(solver, state, params)
+    check_guards(rec[1][0][None], {k: v[None] for k, v in rec[1][1].items()}, limits, plan)
+    obs_parts, snapshots = [jax.tree_util.tree_map(lambda a: np.asarray(a)[None], rec[0])], {}
+    if 0 in plan.snapshot_outputs:
+        snapshots[0] = solver.fields(state)
+    lengths = _chunk_plan(plan)
+    start_chunk = 0
+    if resume and checkpoint_path is not None and Path(checkpoint_path).exists():
+        state, obs_parts, snapshots, start_chunk = load_checkpoint(checkpoint_path, state, obs_parts[0], plan)
+    compiled = {}
+    bar = ProgressBar(plan.t_end, enabled=progress)
+    done = sum(lengths[:start_chunk])
+    bar.update(done * plan.output_dt)
+    try:
+        for i in range(start_chunk, len(lengths)):
+            n = lengths[i]
+            if n not in compiled:
+                compiled[n] = _chunk_fn(solver, n, plan.steps_per_output)
+            state, (obs, (finite, values)) = compiled[n](state, params)
+            check_guards(finite, values, limits, plan, offset=done + 1)
+            obs_parts.append(jax.tree_util.tree_map(np.asarray, obs))
+            done += n
+            if done in plan.snapshot_outputs:
+                snapshots[done] = solver.fields(state)
+            bar.update(done * plan.output_dt)
+            last = i + 1 == len(lengths)
+            if checkpoint_path is not None and checkpoint_every and ((i + 1) % checkpoint_every == 0) and not last:
+                save_checkpoint(checkpoint_path, state, obs_parts, snapshots, i + 1, plan)
+            if stop_after_chunks is not None and i + 1 >= stop_after_chunks and not last:
+                raise KeyboardInterrupt(f"stopped after {i + 1} chunks (checkpoint at {checkpoint_path})")
+    finally:
+        bar.close()
+    obs = jax.tree_util.tree_map(lambda *a: np.concatenate(a), *obs_parts)
+    return state, obs, snapshots
+
+
+def _is_traced(tree) -> bool:
+    return any(isinstance(x, jax.core.Tracer) for x in jax.tree_util.tree_leaves(tree))
+
+
+def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=None,
+             checkpoint: bool = True, out: str | os.PathLike | None = None,
+             checkpoint_every: int = 0, resume: bool = False):
+    """Run `scene` with `solver`; returns a `Result` (see io.py for its layout).
+
+    params: a `Params` pytree (default `scene.params()`); plan: a `Plan` (default
+    `plan(scene, solver)`). Under `jax.grad`/`jax.vmap`/`jax.jit` the run is one traced
+    rollout (checkpointed when `checkpoint`), and a guard violation raises through
+    `equinox.error_if`; otherwise the host loop runs with progress and guards, and
+    `out` (a folder) receives `<scene>-<solver>.h5`; with `checkpoint_every` = N it also
+    keeps `<scene>-<solver>.checkpoint.h5` (every N chunks) that `resume=True` continues
+    from; it is removed when the run completes.
+    """
+    from .io import Result, write_result
+    from .plan import plan as make_plan
+    from .solver import get_solver
+
+    if plan is None:
+        plan = make_plan(scene, solver)
+    if plan.precision == "float64" and not jax.config.jax_enable_x64:
+        jax.config.update("jax_enable_x64", True)
+    params = scene.params() if params is None else params
+    params = jax.tree_util.tree_map(lambda a: jnp.asarray(a, plan.dtype), params)
+    sol = get_solver(solver, scene, plan)
+    if _is_traced(params):
+        state, obs, (finite, values) = rollout(sol, params, plan, checkpoint=checkpoint)
+        limits = guard_limits(sol, params)
+        ok = jnp.all(finite)
+        for k, v in values.items():
+            ok = ok & jnp.all(v <= limits[k])
+        obs = eqx.error_if(obs, ~ok, f"{solver} run diverged (NaN/Inf or a guard: {', '.join(limits)}); "
+                           "rerun outside jit/grad/vmap for the step and the cause")
+        snapshots, ckpt = {}, None
+    else:
+        t0 = _time.perf_counter()
+        ckpt = None if out is None else Path(out) / f"{scene.name}-{solver}.checkpoint.h5"
+        state, obs, snapshots = run(sol, params, plan, progress=progress, checkpoint_path=ckpt,
+                                    checkpoint_every=checkpoint_every, resume=resume)
+        if progress is not False and sys.stderr.isatty():
+            print(f"{solver}: {plan.n_steps} steps in {_time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    result = Result.from_observations(obs, scene, plan, solver, snapshots)
+    if out is not None:
+        write_result(result, Path(out) / f"{scene.name}-{solver}.h5")
+        if ckpt is not None:
+            ckpt.unlink(missing_ok=True)
+    return result

@@ -1,0 +1,56 @@
+"""What a solver provides to the run driver, and the registry of solvers.
+
+A solver is built from (scene, plan) and offers pure functions of (state, params):
+
+    init(params) -> state                 the state at t = 0 (the release); has a field `t`
+    step(state, params) -> state          one fixed step of plan.dt
+    observe(state, params) -> Observation what the gauges, the body and the diagnostics read
+    guards(state, params) -> {name: (value, limit)}
+                                          run-time checks: the run stops when value > limit
+                                          (or is not finite)
+    fields(state) -> {name: array}        field snapshots (host side, optional)
+
+The driver (simulate.py) adds chunking, progress, guards, checkpointed gradients.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+
+from .errors import SceneError, SolverNotAvailable
+
+FORCE_NAMES = ("fluid", "friction", "contact", "normal")
+
+
+class Observation(eqx.Module):
+    """One record: gauge eta (n_gauges,) [m], box z, w [m, m/s], box forces (4,) [N/m]
+    (FORCE_NAMES), water volume [m^2], solver diagnostics {name: scalar}."""
+
+    eta: jax.Array
+    z: jax.Array
+    w: jax.Array
+    forces: jax.Array
+    water_volume: jax.Array
+    diagnostics: dict
+
+
+_PENDING = {
+    "rans": "the grid (RANS/VOF) solver 'rans' is not yet available (issue #3 builds it)",
+    "sph": "the particle solver 'sph' is not yet available (issue #5 builds it)",
+}
+
+
+def get_solver(name: str, scene, plan):
+    """The solver called `name`, built for (scene, plan)."""
+    if name in _PENDING:
+        raise SolverNotAvailable(f"{_PENDING[name]}; available now: {', '.join(available())}")
+    if name == "hydrostatic":
+        from .hydrostatic import HydrostaticSolver
+
+        return HydrostaticSolver(scene, plan)
+    raise SceneError("solver", name, f"one of rans, sph, {', '.join(available())}")
+
+
+def available() -> list[str]:
+    return ["hydrostatic"]

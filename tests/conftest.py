@@ -1,0 +1,51 @@
+"""Tests check accuracy in float64 (DESIGN.md); the solvers also run in float32."""
+
+import os
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+
+jax.config.update("jax_enable_x64", True)
+
+SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(os.environ.get("PLUNGERJAX_SHARED_DATA", SHARED_DATA))
+
+
+@pytest.fixture
+def shared_data():
+    if not DATA.is_dir():
+        pytest.fail(f"reference data folder not found: {DATA} (set PLUNGERJAX_SHARED_DATA)")
+    return DATA
+
+
+def read_shared_csv(path):
+    """A ../shared/data CSV: `#` provenance lines, then a header row, then numbers."""
+    lines = [ln for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    names = lines[0].split(",")
+    rows = [ln.split(",") for ln in lines[1:]]
+    cols = {}
+    for i, n in enumerate(names):
+        vals = [r[i] for r in rows]
+        try:
+            cols[n] = np.array([float(v) for v in vals])
+        except ValueError:
+            cols[n] = np.array(vals)
+    return _Table(cols)
+
+
+class _Table(dict):
+    """Columns by name; boolean masks select rows of every column."""
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            return dict.__getitem__(self, key)
+        return _Table({k: v[key] for k, v in self.items()})
+
+    @property
+    def size(self):
+        return len(next(iter(self.values())))
+
+    def rows(self):
+        return [{k: v[i] for k, v in self.items()} for i in range(self.size)]

@@ -1,0 +1,164 @@
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from jax import lax
+
+import plungerjax as pj
+from plungerjax.body import (BodyModel, FluidForce, body_init, body_step, box_mass, ramp,
+                             still_water_forces)
+from plungerjax.scene import G
+from conftest import read_shared_csv
+
+MODEL = BodyModel(length=0.10, height=0.10, stop_length=0.0025, friction_model="excess")
+PARAMS = pj.from_name("L10H10P3").params()
+
+
+def trajectory(z0, force_fn, n, dt, params=PARAMS, model=MODEL, w0=0.0):
+    """z, w, forces over n steps; force_fn(state) -> FluidForce."""
+
+    def step(carry, k):
+        s = carry
+        s, f = body_step(s, force_fn(s), params, model, dt, (k + 1) * dt)
+        return s, (s.z, s.w, f.friction, f.normal)
+
+    s0 = body_init(z0, jnp.float64)
+    s0 = s0.__class__(z=s0.z, w=jnp.asarray(w0, jnp.float64), held=s0.held, t_stop=s0.t_stop)
+    s, out = lax.scan(step, s0, jnp.arange(n))
+    return s, out
+
+
+def no_fluid(_):
+    return FluidForce.constant(0.0)
+
+
+def test_free_fall_in_air_is_exact():
+    dt, n, z0 = 5e-4, 500, 0.40  # falls 0.31 m, stays above the bottom
+    _, (z, w, *_) = trajectory(z0, no_fluid, n, dt)
+    t = dt * np.arange(1, n + 1)
+    assert np.max(np.abs(np.asarray(z) - (z0 - 0.5 * G * t**2))) < 1e-10
+    assert np.max(np.abs(np.asarray(w) + G * t)) < 1e-10
+
+
+def test_free_fall_matches_the_reference_contact_time(shared_data):
+    rows = read_shared_csv(shared_data / "plunger_yim2008_configs_derived_checks.csv")
+    rows = rows[rows["zb0_m"] > 0]
+    assert rows.size > 0
+    dt = 1e-4
+    for r in rows.rows()[:3]:
+        z0 = r["h_m"] + r["zb0_m"]
+        _, (z, w, *_) = trajectory(z0, no_fluid, 1200, dt)
+        z, w = np.asarray(z), np.asarray(w)
+        k = int(np.argmax(z < r["h_m"]))  # first step below the SWL
+        t_cross = dt * k + dt * (z[k - 1] - r["h_m"]) / (z[k - 1] - z[k])  # linear between steps
+        assert t_cross == pytest.approx(r["t_contact_s"], abs=2e-5)
+        assert -w[k] == pytest.approx(r["v_contact_m_s"], abs=2e-3)
+
+
+def test_implicit_added_mass_is_stable_and_exact():
+    """F = -m_a (W' - W)/dt (added mass m_a = 100 M): (M + m_a) dW/dt = -M g, no blow-up."""
+    dt, m = 5e-4, float(box_mass(PARAMS, MODEL))
+    m_a = 100 * m
+
+    def added_mass(s):
+        return FluidForce(fz0=m_a * s.w / dt, fz1=jnp.asarray(-m_a / dt), fx0=jnp.asarray(0.0),
+                          fx1=jnp.asarray(0.0), fx_hydro=jnp.asarray(0.0))
+
+    _, (z, w, *_) = trajectory(0.3, added_mass, 400, dt)
+    t = dt * np.arange(1, 401)
+    assert np.allclose(np.asarray(w), -G * m / (m + m_a) * t, rtol=1e-10, atol=1e-13)
+
+
+def test_friction_opposes_motion_and_never_adds_energy():
+    """Weight balanced by the fluid, a normal force on the wall: friction only brakes."""
+    dt, m = 5e-4, float(box_mass(PARAMS, MODEL))
+    for w0 in (-0.8, -0.05, 0.3):
+        force = lambda s: FluidForce.constant(fz=m * G, fx=40.0, fx_hydro=0.0)  # noqa: E731
+        _, (z, w, fric, normal) = trajectory(0.3, force, 800, dt, w0=w0)
+        w = np.asarray(w)
+        assert np.all(np.sign(w[np.abs(w) > 1e-12]) == np.sign(w0))  # never reverses
+        assert np.all(np.diff(np.abs(w)) <= 1e-15)  # kinetic energy never grows
+        assert np.all(np.asarray(fric) * w >= 0)  # friction power -F_f W <= 0
+        assert abs(w[-1]) < abs(w0)
+    ws, fxs, fhs = jax.random.normal(jax.random.PRNGKey(0), (3, 200)) * jnp.array([[1.0], [50.0], [20.0]])
+
+    @jax.vmap
+    def one(w, fx, fh):
+        s = body_init(0.3, jnp.float64)
+        s = s.__class__(z=s.z, w=w, held=s.held, t_stop=s.t_stop)
+        s1, f = body_step(s, FluidForce.constant(fz=m * G, fx=fx, fx_hydro=fh), PARAMS, MODEL, dt, dt)
+        return f.normal, f.friction * s1.w
+
+    normal, power = one(ws, fxs, fhs)
+    assert np.all(np.asarray(normal) >= 0) and np.all(np.asarray(power) >= 0)
+
+
+def test_excess_model_presses_only_with_excess_pressure():
+    fz, fx = still_water_forces(jnp.asarray(0.02), 0.10, 0.10, 0.10)
+    s = body_init(0.02, jnp.float64)
+    _, f = body_step(s, FluidForce.constant(fz=fz, fx=fx, fx_hydro=fx), PARAMS, MODEL, 5e-4, 5e-4)
+    assert float(f.normal) == 0.0  # still water: no excess, no friction
+    coulomb = BodyModel(0.10, 0.10, 0.0025, "coulomb")
+    _, f = body_step(s, FluidForce.constant(fz=fz, fx=fx, fx_hydro=fx), PARAMS, coulomb, 5e-4, 5e-4)
+    assert float(f.normal) == pytest.approx(float(fx) - 0.5e-3 * float(box_mass(PARAMS, MODEL)) * G)
+
+
+def test_still_water_forces_are_archimedes_and_hydrostatic():
+    fz, fx = still_water_forces(jnp.asarray(0.04), 0.10, 0.10, 0.10)  # 6 cm submerged
+    assert float(fz) == pytest.approx(1000 * G * 0.10 * 0.06)
+    assert float(fx) == pytest.approx(0.5 * 1000 * G * 0.06**2)
+    fz, fx = still_water_forces(jnp.asarray(0.02), 0.18, 0.10, 0.10)  # fully submerged
+    assert float(fz) == pytest.approx(1000 * G * 0.10 * 0.10)
+    assert float(fx) == pytest.approx(0.5 * 1000 * G * (0.16**2 - 0.06**2))
+
+
+def test_floating_box_rests_at_the_archimedes_draft():
+    p = PARAMS.replace(density=500.0)
+    draft = 500.0 / 1000.0 * 0.10
+    force = lambda s: FluidForce.constant(*still_water_forces(s.z, 0.10, 0.10, 0.10)[:1], 0.0)  # noqa: E731
+    s, (z, w, *_) = trajectory(0.10 - draft, force, 2000, 5e-4, params=p)
+    assert np.max(np.abs(np.asarray(z) - (0.10 - draft))) < 1e-12
+
+
+def test_stop_holds_the_box_and_records_the_time():
+    dt, z0 = 2.5e-4, 0.05
+    s, (z, w, *_) = trajectory(z0, no_fluid, 4000, dt)
+    t_expected = np.sqrt(2 * (z0 - MODEL.stop_length) / G)
+    assert float(s.held) == 1.0
+    assert abs(float(s.t_stop) - t_expected) <= dt
+    z, w = np.asarray(z), np.asarray(w)
+    after = np.arange(z.size) * dt > t_expected + 0.05
+    assert np.all(z > 0) and np.all(z[after] < MODEL.stop_length)  # held above the bottom
+    assert np.max(np.abs(w[after])) < 1e-6
+    assert np.all(np.abs(np.diff(w)) < 1.5 * 4 * 1.0 / MODEL.stop_length * 1.0 * dt * 3)  # no jump
+
+
+def _z_end(params, force, n=800, dt=5e-4, z0=0.06):
+    def step(s, k):
+        s, _ = body_step(s, force(s), params, MODEL, dt, (k + 1) * dt)
+        return s, None
+
+    return lax.scan(step, body_init(z0, jnp.float64), jnp.arange(n))[0].z
+
+
+@pytest.mark.parametrize("name,delta", [("friction", 1e-5), ("density", 1e-2), ("start", 1e-6)])
+def test_gradients_through_friction_and_stop_match_finite_differences(name, delta):
+    """z after 0.4 s (the stop included) against the friction coefficient and the box mass."""
+    m = float(box_mass(PARAMS, MODEL))
+    force = lambda s: FluidForce.constant(fz=0.3 * m * G + 0 * s.z, fx=60.0, fx_hydro=0.0)  # noqa: E731
+
+    def f(v):
+        p = PARAMS.replace(**{name: v})
+        return _z_end(p, force, z0=0.06 + (p.start - 0.03) if name == "start" else 0.06)
+
+    v0 = getattr(PARAMS, name)
+    g = jax.grad(f)(v0)
+    fd = (f(v0 + delta) - f(v0 - delta)) / (2 * delta)
+    assert abs(float(g) - float(fd)) <= 1e-5 * abs(float(fd)) + 1e-12
+    assert abs(float(g)) > 0
+
+
+def test_ramp_is_c1():
+    x = jnp.linspace(-1, 2, 3001)
+    r, dr = ramp(x, 0.5), jax.vmap(jax.grad(lambda v: ramp(v, 0.5)))(x)
+    assert float(r[0]) == 0.0 and np.all(np.abs(np.diff(np.asarray(dr))) < 2.1e-3)

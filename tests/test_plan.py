@@ -1,0 +1,66 @@
+import math
+
+import pytest
+
+import plungerjax as pj
+from plungerjax.errors import SceneError
+from plungerjax.plan import CFL_GRID, CFL_SPH, Plan, speed_bound
+from plungerjax.scene import G, TABLE1
+
+
+def test_paper_preset_is_the_papers_grid():
+    p = pj.plan(pj.from_name("L10H10P3"), "rans", resolution="paper")
+    assert (p.dx, p.dz, p.nx) == (0.005, 0.0025, 280) and p.length == pytest.approx(1.4)
+    assert p.nz % 16 == 0 and p.height >= 0.23 + 0.05  # box top at release + headroom
+    assert p.outlet == "radiation" and p.precision == "float32"
+
+
+@pytest.mark.parametrize("name", TABLE1)
+@pytest.mark.parametrize("res", ["coarse", "paper"])
+def test_dt_respects_the_a_priori_bounds(name, res):
+    s = pj.from_name(name)
+    g = pj.plan(s, "rans", resolution=res)
+    assert g.dt <= CFL_GRID * min(g.dx, g.dz) / g.u_max * (1 + 1e-12)
+    assert g.steps_per_output * g.dt == pytest.approx(0.01)
+    assert g.n_steps * g.dt == pytest.approx(2.0) and g.n_outputs == 200
+    sph = pj.plan(s, "sph", resolution=res)
+    assert sph.dt <= CFL_SPH * sph.h / (sph.c0 + sph.u_max) * (1 + 1e-12)
+    assert sph.c0 >= 10 * sph.u_max * (1 - 1e-12)
+    # the SPH tank has no outlet: the far-wall reflection reaches no gauge before t_end
+    c = math.sqrt(G * 1.5 * s.water.depth)
+    assert (sph.length - s.box.length) + (sph.length - min(s.gauges.x)) >= c * 2.0
+
+
+def test_presets_scale_the_spacing():
+    s = pj.from_name("L10H10P3")
+    c, p, f = (pj.plan(s, "rans", resolution=r) for r in ("coarse", "paper", "fine"))
+    assert c.dx == 2 * p.dx == 4 * f.dx and c.dz == 2 * p.dz
+    assert pj.plan(s, "sph", resolution="paper").dp == 0.004
+
+
+def test_speed_bound_is_free_fall_or_long_wave():
+    s = pj.from_name("L10H23P3")
+    assert speed_bound(s) == pytest.approx(max(math.sqrt(2 * G * 0.26), 2 * math.sqrt(G * 0.23)))
+
+
+def test_plan_is_static_printable_and_round_trips():
+    p = pj.plan(pj.from_name("L10H18P3"), "rans", resolution="coarse")
+    hash(p)
+    assert Plan.from_dict(p.to_dict()) == p
+    assert "280" not in p.describe() and "dt =" in p.describe()
+
+
+def test_bad_switches_and_solvers_are_named():
+    s = pj.from_name("L10H18P3")
+    with pytest.raises(SceneError, match="turbulence"):
+        pj.plan(s, "rans", turbulence="les")
+    with pytest.raises(SceneError, match="solver"):
+        pj.plan(s, "fem")
+    with pytest.raises(SceneError, match="t_end"):
+        pj.plan(s, "rans", t_end=-1.0)
+
+
+def test_snapshots_and_t_end_override():
+    s = pj.from_name("L10H10P3", snapshots=(0.2, 0.4))
+    p = pj.plan(s, "rans", t_end=0.5)
+    assert p.snapshot_outputs == (20, 40) and p.n_outputs == 50

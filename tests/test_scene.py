@@ -1,0 +1,113 @@
+import dataclasses
+
+import jax
+import pytest
+
+import plungerjax as pj
+from plungerjax.errors import SceneError
+from plungerjax.scene import TABLE1, valid_names
+from plungerjax.scenefile import read_scene_file, scene_from_dict, scene_to_toml
+
+
+def test_table1_has_the_19_named_tests():
+    assert len(TABLE1) == 19 and len(set(TABLE1)) == 19
+    assert set(TABLE1) <= set(valid_names()) and len(valid_names()) == 36
+
+
+@pytest.mark.parametrize("name,length,depth,start", [
+    ("L10H18P3", 0.10, 0.18, 0.03), ("L5H6M3", 0.05, 0.06, -0.03), ("L15H6PM0", 0.15, 0.06, 0.0),
+    ("L15H23P3", 0.15, 0.23, 0.03),  # not in Table 1, still valid
+])
+def test_name_is_parsed(name, length, depth, start):
+    s = pj.from_name(name)
+    assert (s.box.length, s.water.depth, s.box.start) == pytest.approx((length, depth, start))
+    assert s.box.height == 0.10 and s.box.density == 1330.0 and s.box.friction == 0.66
+    assert s.gauges.x == (0.40, 0.85)
+    assert s.box_bottom0() == pytest.approx(depth + start)
+
+
+def test_cases_by_number():
+    assert pj.from_name("II").name == "L10H10P3"
+    assert pj.from_name("I").name == "L10H10M3" and pj.from_name("III").name == "L10H18P3"
+
+
+@pytest.mark.parametrize("bad,suggest", [("L10H18X3", "L10H18P3"), ("L10H12P3", "L10H10P3"), ("l10h10p3", "L10H10P3")])
+def test_bad_name_suggests_nearest(bad, suggest):
+    with pytest.raises(SceneError, match=suggest) as e:
+        pj.from_name(bad)
+    assert e.value.field == "name" and bad in str(e.value)
+
+
+@pytest.mark.parametrize("build,field", [
+    (lambda: pj.Scene(water=pj.Water(depth=0.10), box=pj.Box(start=-0.12)), "box.start"),
+    (lambda: pj.Scene(box=pj.Box(length=0.0)), "box.length"),
+    (lambda: pj.Scene(box=pj.Box(height=-0.1)), "box.height"),
+    (lambda: pj.Scene(box=pj.Box(density=0.0)), "box.density"),
+    (lambda: pj.Scene(box=pj.Box(friction=-0.1)), "box.friction"),
+    (lambda: pj.Scene(flume=pj.Flume(height=0.3), water=pj.Water(depth=0.35)), "water.depth"),
+    (lambda: pj.Scene(water=pj.Water(depth=-0.1)), "water.depth"),
+    (lambda: pj.Scene(gauges=pj.Gauges(x=(0.4, 13.0))), "gauges.x"),
+    (lambda: pj.Scene(gauges=pj.Gauges(x=(0.05,))), "gauges.x"),
+    (lambda: pj.Scene(flume=pj.Flume(length=-1.0)), "flume.length"),
+    (lambda: pj.Scene(box=pj.Box(start=0.30)), "box.start"),
+])
+def test_invalid_scene_names_field_value_range(build, field):
+    with pytest.raises(SceneError) as e:
+        build()
+    assert e.value.field == field
+    assert "allowed" in str(e.value) and field in str(e.value)
+
+
+def test_gauge_inside_box_says_so():
+    with pytest.raises(SceneError, match="inside the box"):
+        pj.Scene(gauges=pj.Gauges(x=(0.05,)))
+
+
+@pytest.mark.parametrize("name", TABLE1)
+def test_toml_round_trip(tmp_path, name):
+    s = pj.from_name(name)
+    p = tmp_path / "s.toml"
+    p.write_text(scene_to_toml(s))
+    assert read_scene_file(p) == s
+
+
+def test_scene_file_schema_and_unknown_keys(tmp_path):
+    p = tmp_path / "dam.toml"
+    p.write_text("""
+[flume]
+length = 1.0
+height = 0.4
+[water]
+column = { width = 0.2, height = 0.2 }
+[gauges]
+x = [0.5]
+[run]
+t_end = 0.5
+dx = 0.004
+dz = 0.002
+""")
+    s = pj.load(str(p))
+    assert s.box is None and s.water.column == pj.scene.Column(0.2, 0.2) and s.water.depth == 0.0
+    assert s.name == "dam" and s.run.resolution == "custom" and s.run.dx == 0.004
+    pl = pj.plan(s, "rans")
+    assert pl.dx == 0.004 and pl.dz == 0.002
+    for doc, key in [({"box": {"lenght": 0.1}}, "box.lenght"), ({"boxx": {}}, "boxx"),
+                     ({"water": {"column": {"width": 0.1, "heigth": 0.1}, "depth": 0}}, "water.column.heigth")]:
+        with pytest.raises(SceneError) as e:
+            scene_from_dict(doc)
+        assert e.value.field == key
+
+
+def test_params_are_a_pytree_of_arrays():
+    p = pj.from_name("L10H18P3").params()
+    leaves = jax.tree_util.tree_leaves(p)
+    assert len(leaves) == 5 and all(hasattr(x, "dtype") for x in leaves)
+    assert float(p.depth) == 0.18 and float(p.start) == 0.03 and float(p.friction) == 0.66
+    assert float(p.replace(friction=0.3).friction) == 0.3
+
+
+def test_scene_is_hashable_and_frozen():
+    s = pj.from_name("L10H10P3")
+    hash(s)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.name = "x"
