@@ -1,0 +1,53 @@
+import subprocess
+import sys
+
+import pytest
+
+from plungerjax.cli import main
+from plungerjax.io import read_result
+from plungerjax.scenefile import read_scene_file
+
+
+def test_cases_lists_table1(capsys):
+    assert main(["cases"]) == 0
+    out = capsys.readouterr().out
+    assert "L10H10P3" in out and "19 tests" in out and "II" in out
+
+
+def test_show_toml_reads_back(tmp_path, capsys):
+    assert main(["show", "L10H18P3", "--toml"]) == 0
+    p = tmp_path / "s.toml"
+    p.write_text(capsys.readouterr().out)
+    s = read_scene_file(p)
+    assert s.name == "L10H18P3" and s.water.depth == 0.18
+    assert main(["show", str(p), "--resolution", "coarse"]) == 0
+    assert "dx = 10 mm" in capsys.readouterr().out
+
+
+def test_run_with_a_missing_solver_says_so(capsys):
+    assert main(["run", "L10H10P3", "--solver", "rans"]) == 2
+    assert "not yet available" in capsys.readouterr().err
+
+
+def test_bad_name_exits_nonzero_with_suggestion(capsys):
+    assert main(["show", "L10H10P4"]) == 1
+    assert "did you mean" in capsys.readouterr().err
+
+
+def test_run_writes_results_and_figure_then_export(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", "L10H10P3", "--solver", "hydrostatic", "--resolution", "coarse", "--t-end", "0.3",
+                 "--out", str(out), "--quiet"]) == 0
+    h5, png = out / "L10H10P3-hydrostatic.h5", out / "L10H10P3-hydrostatic.png"
+    assert h5.exists() and png.stat().st_size > 10_000
+    assert not (out / "L10H10P3-hydrostatic.checkpoint.h5").exists()
+    r = read_result(h5)
+    assert r.gauges.eta.shape == (31, 2) and float(r.body.z[0]) == pytest.approx(0.13)
+    csv = tmp_path / "g.csv"
+    assert main(["export", str(h5), "--gauges-csv", str(csv)]) == 0
+    assert csv.read_text().splitlines()[2] == "time,0.4,0.85"
+
+
+def test_console_script_help():
+    r = subprocess.run([sys.executable, "-m", "plungerjax.cli", "run", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "--solver" in r.stdout and "--resume" in r.stdout

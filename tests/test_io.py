@@ -1,0 +1,113 @@
+import h5py
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import plungerjax as pj
+from plungerjax.errors import RecordError
+from plungerjax.io import atomic_path, read_records, read_result, write_gauges_csv, write_result
+
+
+@pytest.fixture(scope="module")
+def result():
+    scene = pj.from_name("L10H10P3", snapshots=(0.1,))
+    plan = pj.plan(scene, "hydrostatic", resolution="coarse", precision="float64", t_end=0.3)
+    return pj.simulate(scene, "hydrostatic", plan=plan, progress=False)
+
+
+def test_result_round_trip_and_layout(tmp_path, result):
+    path = write_result(result, tmp_path / "r.h5")
+    back = read_result(path)
+    assert back.scene == result.scene and back.plan == result.plan and back.solver == "hydrostatic"
+    for a, b in zip(jax_leaves(result), jax_leaves(back)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    with h5py.File(path) as f:
+        assert f["gauges/eta"].shape == (31, 2) and list(f["gauges/eta"].attrs["x"]) == [0.4, 0.85]
+        for name in ("gauges/time", "body/time", "body/z", "body/w", "diagnostics/time", "diagnostics/water_volume"):
+            assert name in f
+        missing = []
+        f.visititems(lambda n, o: missing.append(n) if isinstance(o, h5py.Dataset) and "units" not in o.attrs else None)
+        assert missing == []
+        assert f["body/z"].attrs["units"] == "m" and f.attrs["version"] == pj.__version__
+
+
+def jax_leaves(r):
+    import jax
+
+    return jax.tree_util.tree_leaves(r)
+
+
+def test_write_is_atomic(tmp_path):
+    target = tmp_path / "out.h5"
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            tmp.write_bytes(b"partial")
+            raise RuntimeError("crash mid-write")
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_export_then_read_records(tmp_path, result):
+    csv = write_gauges_csv(result, tmp_path / "g.csv")
+    rec = read_records(csv, gauges_x=(0.85, 0.40))
+    np.testing.assert_allclose(rec.eta[:, 1], result.gauges.eta[:, 0], atol=1e-9)
+    assert np.allclose(rec.x, [0.85, 0.40]) and "declared" in rec.note
+    h5 = write_result(result, tmp_path / "r.h5")
+    rec = read_records(h5, gauges_x=(0.40, 0.85))
+    np.testing.assert_array_equal(rec.time, np.asarray(result.gauges.time))
+
+
+GOOD = "# gauge record, LIAM\ntime,0.4,0.85\n0.0,0.0,0.0\n0.01,0.001,0.0\n0.02,0.004,0.0005\n"
+
+
+def test_good_csv(tmp_path):
+    p = tmp_path / "ok.csv"
+    p.write_text(GOOD)
+    rec = read_records(p, gauges_x=(0.4, 0.85))
+    assert rec.eta.shape == (3, 2) and float(rec.eta[2, 0]) == 0.004 and "inferred" in rec.note
+    p.write_text("# units: cm\ntime,0.4\n0,0\n0.1,3.0\n")
+    assert float(read_records(p).eta[1, 0]) == pytest.approx(0.03)
+
+
+@pytest.mark.parametrize("text,match", [
+    ("", "empty"),
+    ("# only comments\n", "empty file"),
+    ("t,0.4\n0,0\n", "expected `time`"),
+    ("time\n0\n", "missing gauge columns"),
+    ("time,gaugeA\n0,0\n", "named by their x"),
+    ("time,0.4\n", "no data rows"),
+    ("time,0.4\n0,0\n0.02,0\n0.01,0\n", "not increasing"),
+    ("time,0.4\n0,0\n0.01,0\n0.01,0\n", "duplicated"),
+    ("time,0.4\n0,0\n0.01,nan\n", "NaN"),
+    ("time,0.4\n0,0\n0.01,inf\n", "NaN/Inf"),
+    ("time,0.4\n0,0,1\n", "values"),
+    ("time,0.4\n0,abc\n", "not a number"),
+    ("time,0.4\n0,0\n0.1,4.2\n", "centimetres"),
+    ("time,0.4\n0,0\n0.1,420\n", "millimetres"),
+    ("# units: furlongs\ntime,0.4\n0,0\n", "unknown units"),
+    ("time,0.4,0.4\n0,0,0\n", "duplicated gauge"),
+])
+def test_bad_csv_is_rejected_with_the_reason(tmp_path, text, match):
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    with pytest.raises(RecordError, match=match) as e:
+        read_records(p)
+    assert str(p) in str(e.value)
+
+
+def test_unknown_and_missing_gauges(tmp_path):
+    p = tmp_path / "g.csv"
+    p.write_text(GOOD)
+    with pytest.raises(RecordError, match="unknown gauge position x = 0.85"):
+        read_records(p, gauges_x=(0.4,))
+    with pytest.raises(RecordError, match="missing column for gauge x = 1.2"):
+        read_records(p, gauges_x=(0.4, 0.85, 1.2))
+    with pytest.raises(RecordError, match="no such file"):
+        read_records(tmp_path / "nope.csv")
+
+
+def test_hdf5_that_is_not_a_results_file(tmp_path):
+    p = tmp_path / "x.h5"
+    with h5py.File(p, "w") as f:
+        f["a"] = np.zeros(3)
+    with pytest.raises(RecordError, match="not a results file"):
+        read_records(p)

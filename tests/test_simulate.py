@@ -1,0 +1,117 @@
+import io as _io
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from toy import Oscillator, ToyParams, toy_plan
+
+import plungerjax as pj
+from plungerjax.errors import SimulationDiverged
+from plungerjax.progress import ProgressBar
+from plungerjax.simulate import _chunk_plan, rollout, run
+
+P = ToyParams(damping=jnp.asarray(0.3), stiffness=jnp.asarray(4.0))
+
+
+def loss(params, plan, checkpoint):
+    _, obs, _ = rollout(Oscillator(plan), params, plan, checkpoint=checkpoint)
+    return jnp.sum(obs.z**2)
+
+
+def test_gradient_through_10000_steps_matches_forward_sensitivity():
+    plan = toy_plan()
+    g = jax.grad(loss)(P, plan, True)
+    # forward-mode sensitivity of the same discrete scheme
+    tangent = ToyParams(damping=jnp.asarray(1.0), stiffness=jnp.asarray(0.0))
+    _, fwd = jax.jvp(lambda p: loss(p, plan, True), (P,), (tangent,))
+    assert abs(float(g.damping) - float(fwd)) <= 1e-6 * abs(float(fwd))
+    h = 1e-6
+    fd = (loss(ToyParams(P.damping + h, P.stiffness), plan, True)
+          - loss(ToyParams(P.damping - h, P.stiffness), plan, True)) / (2 * h)
+    assert abs(float(g.damping) - float(fd)) <= 1e-6 * abs(float(fd))
+    assert float(jax.grad(loss)(P, plan, False).damping) == pytest.approx(float(g.damping), rel=1e-12)
+
+
+def _temp_bytes(plan, checkpoint):
+    f = jax.jit(jax.grad(lambda p: loss(p, plan, checkpoint)))
+    return f.lower(P).compile().memory_analysis().temp_size_in_bytes
+
+
+def test_checkpointing_bounds_gradient_memory():
+    plan = toy_plan()
+    plain, ckpt = _temp_bytes(plan, False), _temp_bytes(plan, True)
+    print(f"\npeak temp memory of the 10,000-step gradient: plain {plain} B, checkpointed {ckpt} B")
+    assert ckpt * 10 < plain
+    # sqrt growth: 4x the steps (2x records, 2x steps per record) at most 2x the memory,
+    # while plain reverse mode grows 4x
+    big = toy_plan(n_steps=40_000, steps_per_output=200)
+    assert _temp_bytes(big, True) < 2.0 * ckpt
+    assert _temp_bytes(big, False) > 3.5 * plain
+
+
+def test_rollout_equals_host_run():
+    plan = toy_plan(n_steps=2000)
+    _, obs_h, _ = run(Oscillator(plan), P, plan, progress=False)
+    _, obs_r, _ = rollout(Oscillator(plan), P, plan)
+    assert obs_h.z.shape == (plan.n_outputs + 1,)
+    np.testing.assert_array_equal(obs_h.z, np.asarray(obs_r.z))
+
+
+def test_divergence_stops_with_step_time_quantity_and_limit():
+    plan = toy_plan(n_steps=5000)
+    unstable = ToyParams(damping=jnp.asarray(-2.0), stiffness=jnp.asarray(4.0))
+    with pytest.raises(SimulationDiverged) as e:
+        run(Oscillator(plan), unstable, plan, progress=False)
+    err = e.value
+    assert err.quantity == "|x|" and err.value > 10.0 and err.limit == "<= 10"
+    # the first record past the limit, from the closed form envelope exp(t) (c = -2)
+    assert 2.0 < err.time < 3.0 and err.step == round(err.time / plan.dt)
+    with pytest.raises(SimulationDiverged, match="NaN"):
+        run(Oscillator(plan, limit=float("inf")), ToyParams(jnp.asarray(float("nan")), P.stiffness), plan,
+            progress=False)
+
+
+def test_traced_divergence_is_not_silent():
+    scene = pj.from_name("L10H10P3")
+    plan = pj.plan(scene, "hydrostatic", resolution="coarse", precision="float64", t_end=0.3)
+    bad = scene.params().replace(start=jnp.asarray(float("nan")))
+    with pytest.raises(Exception, match="diverged"):
+        jax.jit(lambda p: pj.simulate(scene, "hydrostatic", params=p, plan=plan).body.z)(bad)
+
+
+def test_resume_gives_identical_results(tmp_path):
+    plan = toy_plan(n_steps=3000, chunk_outputs=5)
+    ck = tmp_path / "toy.checkpoint.h5"
+    _, full, _ = run(Oscillator(plan), P, plan, progress=False)
+    with pytest.raises(KeyboardInterrupt):
+        run(Oscillator(plan), P, plan, progress=False, checkpoint_path=ck, checkpoint_every=2, stop_after_chunks=3)
+    assert ck.exists()
+    _, resumed, _ = run(Oscillator(plan), P, plan, progress=False, checkpoint_path=ck, resume=True)
+    for a, b in zip(jax.tree_util.tree_leaves(full), jax.tree_util.tree_leaves(resumed)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_chunks_end_at_snapshots_and_snapshots_are_taken():
+    plan = toy_plan(n_steps=3000, chunk_outputs=10, snapshot_outputs=(0, 7, 25))
+    lengths = _chunk_plan(plan)
+    ends = np.cumsum(lengths)
+    assert ends[-1] == plan.n_outputs and 7 in ends and 25 in ends
+    _, obs, snaps = run(Oscillator(plan), P, plan, progress=False)
+    assert sorted(snaps) == [0, 7, 25]
+    assert float(snaps[7]["x"][0, 0]) == pytest.approx(float(obs.z[7]))
+
+
+def test_progress_bar_draws_on_a_terminal():
+    class Tty(_io.StringIO):
+        def isatty(self):
+            return True
+
+    out = Tty()
+    bar = ProgressBar(2.0, stream=out)
+    bar.update(1.0)
+    bar.close()
+    assert "50.0%" in out.getvalue() and "t = 1.000/2.000 s" in out.getvalue()
+    quiet = _io.StringIO()
+    ProgressBar(2.0, stream=quiet).update(1.0)
+    assert quiet.getvalue() == ""

@@ -1,0 +1,52 @@
+"""A toy solver for the driver's tests: a damped oscillator x'' = -k x - c x'."""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+import plungerjax as pj
+from plungerjax.solver import Observation
+
+
+class ToyParams(eqx.Module):
+    damping: jax.Array
+    stiffness: jax.Array
+
+
+class ToyState(eqx.Module):
+    t: jax.Array
+    x: jax.Array
+    v: jax.Array
+
+
+class Oscillator:
+    """Symplectic Euler: v' = v + dt (-k x - c v), x' = x + dt v'."""
+
+    def __init__(self, plan, limit=10.0):
+        self.plan, self.limit = plan, limit
+
+    def init(self, params):
+        dt = self.plan.dtype
+        return ToyState(t=jnp.zeros((), dt), x=jnp.ones((), dt), v=jnp.zeros((), dt))
+
+    def step(self, s, p):
+        dt = self.plan.dt
+        v = s.v + dt * (-p.stiffness * s.x - p.damping * s.v)
+        return ToyState(t=s.t + dt, x=s.x + dt * v, v=v)
+
+    def observe(self, s, p):
+        return Observation(eta=s.x[None], z=s.x, w=s.v, forces=jnp.zeros(4, s.x.dtype),
+                           water_volume=jnp.zeros_like(s.x), diagnostics={"energy": 0.5 * (s.v**2 + p.stiffness * s.x**2)})
+
+    def guards(self, s, p):
+        return {"|x|": (jnp.abs(s.x), self.limit)}
+
+    def fields(self, s):
+        return {"x": jnp.full((3, 2), s.x)}
+
+
+def toy_plan(n_steps=10_000, steps_per_output=100, dt=1e-3, chunk_outputs=10, **kw):
+    base = pj.plan(pj.from_name("L10H10P3"), "hydrostatic", resolution="coarse")
+    return base.replace(dt=dt, n_steps=n_steps, steps_per_output=steps_per_output,
+                        n_outputs=n_steps // steps_per_output, chunk_outputs=chunk_outputs,
+                        precision="float64", **kw)
