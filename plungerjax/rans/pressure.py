@@ -1,0 +1,209 @@
+r"""The pressure Poisson equation: matrix-free stencil, multigrid-preconditioned CG.
+
+The projection step (Chorin 1968) needs, every time step,
+
+$$ -\nabla\cdot(\beta \nabla p) + d\,p = f $$
+
+on the cell centres of a uniform, anisotropic MAC grid (dx != dz). beta lives on the
+interior faces (0 on walls: Neumann; 0 across a face into air), d on the cells: it carries
+the Dirichlet conditions p = 0 (the atmosphere at the free surface, ghost-fluid style,
+and the identity rows of air cells). The operator is symmetric positive definite.
+
+Solver: preconditioned conjugate gradients, warm-started, stopped at a relative residual
+`tol`; preconditioner: one geometric multigrid V-cycle (cell-centred; coarsen z alone
+while dz < dx / 1.5, then both; coefficients averaged onto the coarse faces; 2 + 2
+red-black Gauss-Seidel sweeps in symmetric order; a dense Cholesky solve at the coarsest
+level), which keeps the iteration count near 10 where the constant-coefficient fast
+transform preconditioner needs 50-100 (DESIGN.md, measured on 280 x 160).
+
+Reverse mode goes through `lax.custom_linear_solve`, so the adjoint is one more
+preconditioned solve with the same (symmetric) operator; CG is never unrolled.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+COARSEST_CELLS = 512  # dense Cholesky below this many unknowns
+SMOOTH_SWEEPS = 2
+
+
+class Stencil(eqx.Module):
+    """-div(beta grad p) + d p on an (nx, nz) cell grid.
+
+    bx: (nx-1, nz) interior x-face coefficients; bz: (nx, nz-1) interior z-face
+    coefficients; d: (nx, nz) cell diagonal terms [same units as beta / length^2].
+    """
+
+    bx: jax.Array
+    bz: jax.Array
+    d: jax.Array
+    dx: float = eqx.field(static=True)
+    dz: float = eqx.field(static=True)
+
+    @property
+    def shape(self):
+        return self.d.shape
+
+    def apply(self, p):
+        fx = self.bx * (p[1:, :] - p[:-1, :]) / self.dx**2  # face fluxes beta dp/dx / dx
+        fz = self.bz * (p[:, 1:] - p[:, :-1]) / self.dz**2
+        div = jnp.zeros_like(p).at[:-1, :].add(fx).at[1:, :].add(-fx)
+        div = div.at[:, :-1].add(fz).at[:, 1:].add(-fz)
+        return self.d * p - div
+
+    def diagonal(self):
+        cx = jnp.zeros_like(self.d).at[:-1, :].add(self.bx).at[1:, :].add(self.bx) / self.dx**2
+        cz = jnp.zeros_like(self.d).at[:, :-1].add(self.bz).at[:, 1:].add(self.bz) / self.dz**2
+        return self.d + cx + cz
+
+    def offdiag_sum(self, p):
+        """sum over neighbours of beta p_nb / h^2 (for Gauss-Seidel)."""
+        s = jnp.zeros_like(p)
+        s = s.at[1:, :].add(self.bx * p[:-1, :] / self.dx**2).at[:-1, :].add(self.bx * p[1:, :] / self.dx**2)
+        s = s.at[:, 1:].add(self.bz * p[:, :-1] / self.dz**2).at[:, :-1].add(self.bz * p[:, 1:] / self.dz**2)
+        return s
+
+
+def coarsening_factors(nx: int, nz: int, dx: float, dz: float) -> list[tuple[int, int]]:
+    """Static list of (cx, cz) factors from the fine grid down to the coarsest."""
+    out = []
+    while nx * nz > COARSEST_CELLS:
+        cz = 2 if (dz < dx * 1.5 and nz % 2 == 0) else 1
+        cx = 2 if (dx < dz * 1.5 and nx % 2 == 0) else 1
+        if cx == cz == 1:
+            break
+        out.append((cx, cz))
+        nx, nz, dx, dz = nx // cx, nz // cz, dx * cx, dz * cz
+    return out
+
+
+def coarsen(a: Stencil, cx: int, cz: int) -> Stencil:
+    """Average the coefficients onto the coarse faces and cells."""
+    nx, nz = a.shape
+    nxc, nzc = nx // cx, nz // cz
+    bx = a.bx[cx - 1 :: cx][: nxc - 1] if cx > 1 else a.bx
+    bx = bx.reshape(bx.shape[0], nzc, cz).mean(-1)
+    bz = a.bz[:, cz - 1 :: cz][:, : nzc - 1] if cz > 1 else a.bz
+    bz = bz.reshape(nxc, cx, bz.shape[1]).mean(1)
+    d = a.d.reshape(nxc, cx, nzc, cz).mean((1, 3))
+    return Stencil(bx=bx, bz=bz, d=d, dx=a.dx * cx, dz=a.dz * cz)
+
+
+def restrict(r, cx, cz):
+    nx, nz = r.shape
+    return r.reshape(nx // cx, cx, nz // cz, cz).mean((1, 3))
+
+
+def prolong(e, cx, cz):
+    return jnp.repeat(jnp.repeat(e, cx, axis=0), cz, axis=1)
+
+
+def _colour_masks(shape, dtype):
+    i, j = jnp.meshgrid(jnp.arange(shape[0]), jnp.arange(shape[1]), indexing="ij")
+    red = ((i + j) % 2 == 0).astype(dtype)
+    return red, 1 - red
+
+
+def _gauss_seidel(a: Stencil, inv_diag, p, b, colours):
+    for c in colours:
+        p = p + c * ((b + a.offdiag_sum(p)) * inv_diag - p)
+    return p
+
+
+class Hierarchy(eqx.Module):
+    """Operators on every level, inverse diagonals, and the coarsest Cholesky factor."""
+
+    levels: list
+    inv_diag: list
+    chol: jax.Array
+    factors: tuple = eqx.field(static=True)
+
+
+def build_hierarchy(a: Stencil) -> Hierarchy:
+    factors = tuple(coarsening_factors(*a.shape, a.dx, a.dz))
+    levels = [a]
+    for cx, cz in factors:
+        levels.append(coarsen(levels[-1], cx, cz))
+    coarse = levels[-1]
+    n = coarse.d.size
+    eye = jnp.eye(n, dtype=a.d.dtype).reshape((n,) + coarse.shape)
+    dense = jax.vmap(coarse.apply)(eye).reshape(n, n)
+    chol = jnp.linalg.cholesky(dense)
+    return Hierarchy(levels=levels, inv_diag=[1.0 / lv.diagonal() for lv in levels], chol=chol, factors=factors)
+
+
+def v_cycle(h: Hierarchy, r, level: int = 0):
+    """One V-cycle for A e = r from e = 0 (symmetric: usable as a CG preconditioner)."""
+    a = h.levels[level]
+    if level == len(h.factors):
+        y = jax.scipy.linalg.cho_solve((h.chol, True), r.reshape(-1))
+        return y.reshape(r.shape)
+    red, black = _colour_masks(a.shape, r.dtype)
+    e = jnp.zeros_like(r)
+    for _ in range(SMOOTH_SWEEPS):
+        e = _gauss_seidel(a, h.inv_diag[level], e, r, (red, black))
+    cx, cz = h.factors[level]
+    rc = restrict(r - a.apply(e), cx, cz)
+    e = e + prolong(v_cycle(h, rc, level + 1), cx, cz)
+    for _ in range(SMOOTH_SWEEPS):
+        e = _gauss_seidel(a, h.inv_diag[level], e, r, (black, red))
+    return e
+
+
+class SolveInfo(eqx.Module):
+    iterations: jax.Array
+    residual: jax.Array  # final relative residual |b - A x| / |b|
+
+
+def pcg(matvec, b, precond, x0, tol, maxiter):
+    """Preconditioned CG from x0 to |r| <= tol |b|; returns (x, SolveInfo)."""
+    dot = lambda u, v: jnp.sum(u * v)  # noqa: E731
+    bnorm = jnp.sqrt(dot(b, b))
+    bnorm = jnp.where(bnorm > 0, bnorm, 1.0)
+    r = b - matvec(x0)
+    z = precond(r)
+    state = (x0, r, z, z, dot(r, z), jnp.asarray(0))
+
+    def cond(s):
+        return (jnp.sqrt(dot(s[1], s[1])) > tol * bnorm) & (s[5] < maxiter)
+
+    def body(s):
+        x, r, z, q, rz, k = s
+        aq = matvec(q)
+        alpha = rz / dot(q, aq)
+        x = x + alpha * q
+        r = r - alpha * aq
+        z = precond(r)
+        rz_new = dot(r, z)
+        q = z + (rz_new / rz) * q
+        return (x, r, z, q, rz_new, k + 1)
+
+    x, r, _, _, _, k = lax.while_loop(cond, body, state)
+    return x, SolveInfo(iterations=k, residual=jnp.sqrt(dot(r, r)) / bnorm)
+
+
+@partial(jax.jit, static_argnames=("tol", "maxiter", "preconditioner"))
+def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, preconditioner: str = "multigrid"):
+    """p with A p = f; (p, SolveInfo). Differentiable in f and in a's coefficients."""
+    x0 = jnp.zeros_like(f) if x0 is None else lax.stop_gradient(x0)
+    if preconditioner == "multigrid":
+        hier = lax.stop_gradient(build_hierarchy(a))
+        precond = partial(v_cycle, hier)
+    elif preconditioner == "jacobi":
+        inv = lax.stop_gradient(1.0 / a.diagonal())
+        precond = lambda r: inv * r  # noqa: E731
+    elif preconditioner == "none":
+        precond = lambda r: r  # noqa: E731
+    else:
+        raise ValueError(f"preconditioner = {preconditioner!r}: allowed multigrid, jacobi, none")
+
+    def _solve(matvec, rhs):
+        return pcg(matvec, rhs, precond, x0, tol, maxiter)
+
+    return lax.custom_linear_solve(a.apply, f, _solve, symmetric=True, has_aux=True)

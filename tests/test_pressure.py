@@ -1,0 +1,111 @@
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from plungerjax.rans.pressure import Stencil, solve
+
+
+def free_surface_stencil(nx, nz, dx, dz, h, dtype=jnp.float64):
+    """A Case II-like operator: water under a crest eta(x), the box in the corner above
+    z = 0.08 m, p = 0 half a cell beyond every liquid-air face and at the domain top."""
+    X, Z = jnp.meshgrid((jnp.arange(nx) + 0.5) * dx, (jnp.arange(nz) + 0.5) * dz, indexing="ij")
+    liquid = (Z < h + 0.04 * jnp.exp(-(((X - 0.3) / 0.1) ** 2))) & ~((X < 0.1) & (Z > 0.08))
+    liq = liquid.astype(dtype)
+    air = 1 - liq
+    nb_x = jnp.zeros_like(liq).at[1:].add(air[:-1]).at[:-1].add(air[1:])
+    nb_z = jnp.zeros_like(liq).at[:, 1:].add(air[:, :-1]).at[:, :-1].add(air[:, 1:])
+    top = jnp.zeros_like(liq).at[:, -1].set(1.0)
+    d = liq * (2 * nb_x / dx**2 + 2 * (nb_z + top) / dz**2) + air / dx**2
+    return Stencil(bx=liq[1:] * liq[:-1], bz=liq[:, 1:] * liq[:, :-1], d=d, dx=dx, dz=dz), liq
+
+
+def dense(a):
+    n = a.d.size
+    return np.asarray(jax.vmap(a.apply)(jnp.eye(n).reshape((n,) + a.shape)).reshape(n, n))
+
+
+def random_stencil(key, nx=24, nz=16):
+    k1, k2, k3 = jax.random.split(key, 3)
+    bx = jax.random.uniform(k1, (nx - 1, nz), minval=0.1, maxval=2.0)
+    bz = jax.random.uniform(k2, (nx, nz - 1), minval=0.1, maxval=2.0)
+    d = jnp.zeros((nx, nz)).at[:, -1].set(2.0 / 0.01**2) * jax.random.uniform(k3, (nx, nz), minval=0.5, maxval=1.5)
+    return Stencil(bx=bx, bz=bz, d=d, dx=0.02, dz=0.01)
+
+
+def test_operator_is_symmetric_positive_definite():
+    m = dense(random_stencil(jax.random.PRNGKey(1)))
+    assert np.allclose(m, m.T, rtol=1e-13, atol=0)
+    assert np.linalg.eigvalsh(m).min() > 0
+
+
+@pytest.mark.parametrize("pc", ["multigrid", "jacobi", "none"])
+def test_pcg_matches_a_dense_solve(pc):
+    a = random_stencil(jax.random.PRNGKey(2))
+    f = jax.random.normal(jax.random.PRNGKey(3), a.shape)
+    p, info = solve(a, f, tol=1e-12, maxiter=2000, preconditioner=pc)
+    ref = np.linalg.solve(dense(a), np.asarray(f).ravel()).reshape(a.shape)
+    assert np.max(np.abs(np.asarray(p) - ref)) < 1e-9 * np.max(np.abs(ref))
+    assert float(info.residual) <= 1e-12
+
+
+def test_multigrid_iterations_on_the_papers_grid():
+    """280 x 160, dz = dx/2, free surface and box: few iterations to 1e-8 (DESIGN.md: 9-12)."""
+    a, liq = free_surface_stencil(280, 160, 0.005, 0.0025, 0.10)
+    its = []
+    for k in range(3):
+        f = liq * jax.random.normal(jax.random.PRNGKey(k), liq.shape)
+        p, info = solve(a, f, tol=1e-8, maxiter=500)
+        its.append(int(info.iterations))
+        assert float(jnp.linalg.norm(a.apply(p) - f) / jnp.linalg.norm(f)) <= 1e-8
+    _, jac = solve(a, f, tol=1e-8, maxiter=5000, preconditioner="jacobi")
+    print(f"\nMG-PCG iterations to 1e-8 at 280x160: mean {np.mean(its):.1f}, max {max(its)}; "
+          f"Jacobi-PCG {int(jac.iterations)}")
+    assert max(its) <= 15 and int(jac.iterations) > 20 * max(its)
+
+
+def test_float32_solution_against_float64():
+    a64, liq = free_surface_stencil(280, 160, 0.005, 0.0025, 0.10)
+    a32, _ = free_surface_stencil(280, 160, 0.005, 0.0025, 0.10, dtype=jnp.float32)
+    f = liq * jax.random.normal(jax.random.PRNGKey(7), liq.shape)
+    p64, _ = solve(a64, f, tol=1e-12)
+    p32, _ = solve(a32, f.astype(jnp.float32), tol=1e-6)
+    err = float(jnp.linalg.norm(p32.astype(jnp.float64) - p64) / jnp.linalg.norm(p64))
+    assert err <= 1e-6
+
+
+def test_second_order_against_a_manufactured_solution():
+    """p = cos(pi x/L) cos(pi z/(2H)): Neumann walls and bottom, p = 0 at the top."""
+    errs, hs = [], []
+    for n in (16, 32, 64):
+        L, H = 1.0, 0.5
+        nx, nz = n, n
+        dx, dz = L / nx, H / nz
+        X, Z = jnp.meshgrid((jnp.arange(nx) + 0.5) * dx, (jnp.arange(nz) + 0.5) * dz, indexing="ij")
+        exact = jnp.cos(jnp.pi * X / L) * jnp.cos(jnp.pi * Z / (2 * H))
+        f = (jnp.pi**2 / L**2 + jnp.pi**2 / (4 * H**2)) * exact
+        d = jnp.zeros((nx, nz)).at[:, -1].set(2.0 / dz**2)
+        a = Stencil(bx=jnp.ones((nx - 1, nz)), bz=jnp.ones((nx, nz - 1)), d=d, dx=dx, dz=dz)
+        p, _ = solve(a, f, tol=1e-12)
+        errs.append(float(jnp.max(jnp.abs(p - exact))))
+        hs.append(dx)
+    order = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    assert order > 1.9, (errs, order)
+
+
+def test_gradients_match_finite_differences():
+    a = random_stencil(jax.random.PRNGKey(4), nx=12, nz=8)
+    f = jax.random.normal(jax.random.PRNGKey(5), a.shape)
+    w = jax.random.normal(jax.random.PRNGKey(6), a.shape)
+
+    def loss(f, scale):
+        s = Stencil(bx=a.bx * scale, bz=a.bz, d=a.d, dx=a.dx, dz=a.dz)
+        return jnp.sum(w * solve(s, f, tol=1e-13)[0])
+
+    gf, gs = jax.grad(loss, argnums=(0, 1))(f, 1.3)
+    e = jnp.zeros_like(f).at[3, 2].set(1.0)
+    h = 1e-6
+    fd_f = (loss(f + h * e, 1.3) - loss(f - h * e, 1.3)) / (2 * h)
+    fd_s = (loss(f, 1.3 + h) - loss(f, 1.3 - h)) / (2 * h)
+    assert float(gf[3, 2]) == pytest.approx(float(fd_f), rel=1e-6)
+    assert float(gs) == pytest.approx(float(fd_s), rel=1e-6) and abs(float(gs)) > 0
