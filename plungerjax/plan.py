@@ -223,6 +223,9 @@ def plan(
     else:
         dx, dz = sp["dx"], sp["dz"]
         nx = NX_MULTIPLE * math.ceil(length / dx / NX_MULTIPLE - 1e-9)
+        if nx * dx > scene.flume.length + 1e-12:  # the domain reaches the flume's end wall
+            nx = max(2, round(scene.flume.length / dx))
+            dx = scene.flume.length / nx
         nz = NZ_MULTIPLE * math.ceil(height / dz / NZ_MULTIPLE - 1e-9)
         length, height = nx * dx, nz * dz
         dp = h = c0 = 0.0

@@ -36,7 +36,6 @@ class Observation(eqx.Module):
 
 
 _PENDING = {
-    "rans": "the grid (RANS/VOF) solver 'rans' is not yet available (issue #3 builds it)",
     "sph": "the particle solver 'sph' is not yet available (issue #5 builds it)",
 }
 
@@ -45,6 +44,10 @@ def get_solver(name: str, scene, plan):
     """The solver called `name`, built for (scene, plan)."""
     if name in _PENDING:
         raise SolverNotAvailable(f"{_PENDING[name]}; available now: {', '.join(available())}")
+    if name == "rans":
+        from .rans.solver import RansSolver
+
+        return RansSolver(scene, plan)
     if name == "hydrostatic":
         from .hydrostatic import HydrostaticSolver
 
@@ -53,4 +56,4 @@ def get_solver(name: str, scene, plan):
 
 
 def available() -> list[str]:
-    return ["hydrostatic"]
+    return ["rans", "hydrostatic"]

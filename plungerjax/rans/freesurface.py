@@ -1,0 +1,105 @@
+r"""The free surface in the projection: one-fluid, p = 0 at the interface (ghost fluid).
+
+Cells with F >= 1/2 are water and carry the pressure unknown; the others are air, where
+p = 0. Across a water-air face the interface is placed at the fraction
+theta = F_w + F_a - 1/2 of the way from the water-cell centre to the air-cell centre
+(exact for an interface parallel to the face: a full cell under a cell of fraction F_a
+puts the surface at F_a above the face), clipped to [THETA_MIN, 1]. The ghost-fluid
+method (Gibou et al. 2002) then gives the face gradient -p_w / (theta h) and a diagonal
+term 1 / (theta h^2) in the Poisson stencil, so the pressure is continuous as a cell
+fills or drains, and still water is exactly hydrostatic.
+
+Why one-fluid: a real air phase (density ratio 833) costs a second momentum field with
+velocities that the light phase amplifies, and the waves of this problem do not feel
+the air; the one-fluid form is what the paper's RANS model (Lin & Liu 1998) uses.
+
+Velocities on faces that touch no water cell are extended from their neighbours after
+each projection (a few sweeps of neighbour averaging), so the VOF fluxes and the
+momentum advection near the surface see a smooth field.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from .pressure import Stencil
+
+THETA_MIN = 0.05
+EXTENSION_SWEEPS = 3
+
+
+def water_mask(F):
+    return (F >= 0.5).astype(F.dtype)
+
+
+def _theta(F_w, F_a):
+    return jnp.clip(F_w + F_a - 0.5, THETA_MIN, 1.0)
+
+
+def face_weights(F, liq):
+    """Per interior face: (both water, water-air ghost factor 1/theta toward each side).
+
+    Returns bx (nx-1, nz), gx_lo, gx_hi and the same for z: g*_lo is 1/theta where the
+    low-index cell is water and the high-index one air (else 0), g*_hi the converse.
+    """
+    def along(axis):
+        lo = jnp.take(liq, jnp.arange(liq.shape[axis] - 1), axis)
+        hi = jnp.take(liq, jnp.arange(1, liq.shape[axis]), axis)
+        Flo = jnp.take(F, jnp.arange(F.shape[axis] - 1), axis)
+        Fhi = jnp.take(F, jnp.arange(1, F.shape[axis]), axis)
+        both = lo * hi
+        g_lo = lo * (1 - hi) / _theta(Flo, Fhi)
+        g_hi = hi * (1 - lo) / _theta(Fhi, Flo)
+        return both, g_lo, g_hi
+
+    return along(0), along(1)
+
+
+def poisson_stencil(F, dx, dz, open_top: bool = True) -> Stencil:
+    """-div grad phi with p = 0 at the interface (GFM), identity rows in air cells."""
+    liq = water_mask(F)
+    (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(F, liq)
+    d = jnp.zeros_like(F)
+    d = d.at[:-1, :].add(gxl / dx**2).at[1:, :].add(gxh / dx**2)
+    d = d.at[:, :-1].add(gzl / dz**2).at[:, 1:].add(gzh / dz**2)
+    if open_top:
+        d = d.at[:, -1].add(liq[:, -1] * 2.0 / dz**2)
+    d = d + (1 - liq) / dx**2
+    return Stencil(bx=bx, bz=bz, d=d, dx=dx, dz=dz)
+
+
+def divergence(u, w, dx, dz):
+    return (u[1:, :] - u[:-1, :]) / dx + (w[:, 1:] - w[:, :-1]) / dz
+
+
+def pressure_gradient(phi, F, dx, dz, open_top: bool = True):
+    """Face gradients of phi (interior faces; 0 on walls), GFM across water-air faces.
+
+    Returns (gx (nx+1, nz), gz (nx, nz+1), known_x, known_z): known marks faces that
+    touch a water cell (corrected by the projection).
+    """
+    liq = water_mask(F)
+    (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(F, liq)
+    gx_in = bx * (phi[1:] - phi[:-1]) / dx - gxl * phi[:-1] / dx + gxh * phi[1:] / dx
+    gz_in = bz * (phi[:, 1:] - phi[:, :-1]) / dz - gzl * phi[:, :-1] / dz + gzh * phi[:, 1:] / dz
+    gx = jnp.zeros((F.shape[0] + 1, F.shape[1]), F.dtype).at[1:-1].set(gx_in)
+    gz = jnp.zeros((F.shape[0], F.shape[1] + 1), F.dtype).at[:, 1:-1].set(gz_in)
+    if open_top:
+        gz = gz.at[:, -1].set(liq[:, -1] * (0.0 - phi[:, -1]) / (0.5 * dz))
+    kx = jnp.zeros_like(gx).at[1:].add(liq).at[:-1].add(liq) > 0
+    kz = jnp.zeros_like(gz).at[:, 1:].add(liq).at[:, :-1].add(liq) > 0
+    return gx, gz, kx, kz
+
+
+def extend(q, known, sweeps: int = EXTENSION_SWEEPS):
+    """Fill faces not `known` with the mean of known 4-neighbours, `sweeps` times."""
+    k = known.astype(q.dtype)
+    for _ in range(sweeps):
+        qk = jnp.pad(q * k, 1)
+        kk = jnp.pad(k, 1)
+        s = qk[2:, 1:-1] + qk[:-2, 1:-1] + qk[1:-1, 2:] + qk[1:-1, :-2]
+        c = kk[2:, 1:-1] + kk[:-2, 1:-1] + kk[1:-1, 2:] + kk[1:-1, :-2]
+        fill = (k == 0) & (c > 0)
+        q = jnp.where(fill, s / jnp.where(c > 0, c, 1.0), q)
+        k = jnp.where(fill, 1.0, k)
+    return jnp.where(k > 0, q, 0.0)

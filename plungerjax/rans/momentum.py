@@ -1,0 +1,82 @@
+r"""Momentum predictor on the MAC grid: TVD advection, viscous diffusion, gravity.
+
+Velocities live on faces: u (nx+1, nz) on x-faces, w (nx, nz+1) on z-faces. The
+predictor of the two-step projection (Chorin 1968) is, per face,
+
+$$ \mathbf u^* = \mathbf u^n + \Delta t \left[ -(\mathbf u\cdot\nabla)\mathbf u
+   + \nabla\cdot\left(\nu_{\rm eff}\,\nabla\mathbf u\right) + \mathbf g \right] $$
+
+(Eq. 2 of the paper without the pressure, which the projection adds; the Reynolds
+stress of Eq. 4 enters through `turbulence.py`).
+
+Advection: upwind-biased MUSCL differences with the van Leer limiter in advective form,
+(u d/dx + w d/dz) q, each direction upwinded with the sign of the transporting velocity.
+Second order where the field is smooth, total-variation diminishing in each direction,
+so no new extrema appear at the steep fronts of an impact (the choice the issue asks
+to justify: central differences oscillate there, first-order upwind smears the waves).
+
+Walls are free-slip: the normal velocity is 0 on a wall face, and the tangential
+velocity has zero normal gradient (mirror ghosts).
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+
+def van_leer(r):
+    """psi(r) = (r + |r|) / (1 + |r|): TVD, symmetric, second order for smooth data."""
+    return (r + jnp.abs(r)) / (1.0 + jnp.abs(r))
+
+
+def _limited_slopes(q, axis):
+    """Cell slopes of q along axis (edge-padded), van Leer limited; same shape as q."""
+    qp = jnp.concatenate([jnp.take(q, jnp.array([0]), axis), q, jnp.take(q, jnp.array([-1]), axis)], axis)
+    n = q.shape[axis]
+    fwd = jnp.take(qp, jnp.arange(2, n + 2), axis) - q
+    bwd = q - jnp.take(qp, jnp.arange(0, n), axis)
+    # van Leer in slope form: harmonic mean where the differences agree in sign
+    return jnp.where(fwd * bwd > 0, 2 * fwd * bwd / (fwd + bwd + jnp.where(fwd + bwd == 0, 1.0, 0.0)), 0.0)
+
+
+def upwind_derivative(q, a, h, axis):
+    """a dq/dx_axis with MUSCL van Leer reconstruction upwinded by the sign of a."""
+    s = _limited_slopes(q, axis)
+    n = q.shape[axis]
+    q_face_l = q + 0.5 * s  # value at the i+1/2 face from cell i
+    q_face_r = q - 0.5 * s  # value at the i-1/2 face from cell i
+    # faces i+1/2 for i = -1..n-1 (ghost beyond the ends: the edge value, zero gradient)
+    right_of = jnp.concatenate([jnp.take(q_face_r, jnp.arange(1, n), axis), jnp.take(q, jnp.array([-1]), axis)], axis)
+    left_of = jnp.concatenate([jnp.take(q, jnp.array([0]), axis), jnp.take(q_face_l, jnp.arange(0, n - 1), axis)], axis)
+    # a > 0: (q_{i+1/2}^L - q_{i-1/2}^L) / h ; a < 0: (q_{i+1/2}^R - q_{i-1/2}^R) / h
+    d_pos = (q_face_l - left_of) / h
+    d_neg = (right_of - q_face_r) / h
+    return jnp.where(a > 0, a * d_pos, a * d_neg)
+
+
+def w_at_u_faces(w):
+    """(nx+1, nz): w averaged to x-faces (mirror at the side walls)."""
+    wc = 0.5 * (w[:, 1:] + w[:, :-1])  # at cell centres (nx, nz)
+    wc = jnp.concatenate([wc[:1], wc, wc[-1:]], 0)
+    return 0.5 * (wc[1:] + wc[:-1])
+
+
+def u_at_w_faces(u):
+    """(nx, nz+1): u averaged to z-faces (mirror at bottom and top)."""
+    uc = 0.5 * (u[1:, :] + u[:-1, :])
+    uc = jnp.concatenate([uc[:, :1], uc, uc[:, -1:]], 1)
+    return 0.5 * (uc[:, 1:] + uc[:, :-1])
+
+
+def laplacian(q, dx, dz):
+    """Free-slip (zero-gradient) Laplacian of a face field, edge-padded."""
+    qp = jnp.pad(q, 1, mode="edge")
+    return ((qp[2:, 1:-1] - 2 * q + qp[:-2, 1:-1]) / dx**2
+            + (qp[1:-1, 2:] - 2 * q + qp[1:-1, :-2]) / dz**2)  # fmt: skip
+
+
+def advection(u, w, dx, dz):
+    """(u . grad) u on x-faces and (u . grad) w on z-faces."""
+    adv_u = upwind_derivative(u, u, dx, 0) + upwind_derivative(u, w_at_u_faces(w), dz, 1)
+    adv_w = upwind_derivative(w, u_at_w_faces(u), dx, 0) + upwind_derivative(w, w, dz, 1)
+    return adv_u, adv_w
