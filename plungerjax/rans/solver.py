@@ -27,9 +27,13 @@ from ..gauges import eta_at
 from ..scene import G, NU_WATER, RHO_WATER
 from ..solver import Observation
 from . import freesurface as fs
-from .momentum import advection, laplacian
+from . import turbulence as turb
+from .momentum import advection
+from .turbulence import Coefficients
 from .pressure import solve
+from .initial import solitary_velocity
 from .vof import advect, fractions_below
+from ..waves import solitary_celerity, solitary_surface
 
 
 class RansState(eqx.Module):
@@ -47,6 +51,12 @@ class RansState(eqx.Module):
     cg_iterations: jax.Array
     clipped: jax.Array
     outflow: jax.Array
+    k: jax.Array
+    eps: jax.Array
+
+
+K0 = 1e-8  # [m^2 s^-2] seed turbulence: u' = 1e-4 m/s
+EPS0 = 0.09 * K0**2 / (0.1 * NU_WATER)  # nu_t = 0.1 nu at the start
 
 
 class RansSolver:
@@ -56,11 +66,8 @@ class RansSolver:
         if scene.box is not None:
             raise SolverNotAvailable("the box on the grid (cut cells, implicit coupling) is issue #4; "
                                      "the grid solver runs scenes without a [box] for now")
-        if plan.turbulence != "laminar":
-            raise SolverNotAvailable("k-epsilon on the grid is not yet available: use turbulence='laminar'")
-        if plan.outlet != "wall":
-            raise SolverNotAvailable("the radiation outlet is not yet available: use outlet='wall' "
-                                     "(a closed tank ending at the flume length)")
+        self.turbulent = plan.turbulence == "k-epsilon"
+        self.coefficients = Coefficients()
         self.scene, self.plan = scene, plan
         self.nx, self.nz, self.dx, self.dz = plan.nx, plan.nz, plan.dx, plan.dz
         self.tol = 1e-10 if plan.precision == "float64" else 1e-6
@@ -82,8 +89,7 @@ class RansSolver:
         sol = w.solitary
         if sol is None:
             return fractions_below(lambda x: params.depth + 0.0 * x, self.x_edges, self.z_edges)
-        k = jnp.sqrt(3 * sol.amplitude / (4 * params.depth**3))
-        return fractions_below(lambda x: params.depth + sol.amplitude / jnp.cosh(k * (x - sol.crest_x)) ** 2,
+        return fractions_below(lambda x: params.depth + solitary_surface(x, sol.amplitude, params.depth, sol.crest_x),
                                self.x_edges, self.z_edges)
 
     def init(self, params) -> RansState:
@@ -93,29 +99,41 @@ class RansSolver:
         w = jnp.zeros((self.nx, self.nz + 1), dt)
         z = jnp.zeros((), dt)
         state = RansState(t=z, u=u, w=w, F=F, phi=jnp.zeros_like(F), parity=jnp.zeros((), jnp.int32),
-                          cg_iterations=jnp.zeros((), jnp.int32), clipped=z, outflow=z)
+                          cg_iterations=jnp.zeros((), jnp.int32), clipped=z, outflow=z,
+                          k=jnp.full_like(F, K0), eps=jnp.full_like(F, EPS0))
         return self.with_initial_velocity(state, params)
 
     def with_initial_velocity(self, state, params):
-        """A solitary wave's depth-uniform u = c eta / (h + eta), made divergence-free."""
+        """A solitary wave starts with the potential flow under its surface (initial.py)."""
         sol = self.scene.water.solitary
         if sol is None:
             return state
         h, A = params.depth, sol.amplitude
-        c = jnp.sqrt(G * (h + A))
-        k = jnp.sqrt(3 * A / (4 * h**3))
-        xf = self.x_edges
-        eta = A / jnp.cosh(k * (xf - sol.crest_x)) ** 2
-        u = jnp.broadcast_to((c * eta / (h + eta))[:, None], state.u.shape).astype(state.u.dtype)
-        u = u.at[0].set(0.0).at[-1].set(0.0)
-        u, w, phi, its = self.project(u, state.w, state.F, state.phi)
+        c = solitary_celerity(A, h)
+        u, w = solitary_velocity(lambda x: solitary_surface(x, A, h, sol.crest_x), c, h,
+                                 self.nx, self.nz, self.dx, self.dz, state.F.dtype, self.tol)
+        u, w, phi, its = self.project(u, w, state.F, state.phi)
         return eqx.tree_at(lambda s: (s.u, s.w, s.phi), state, (u, w, phi))
 
     # -- the step ------------------------------------------------------------------
-    @staticmethod
-    def walls(u, w):
-        """Normal velocity 0 on the end wall, the far wall and the bottom."""
-        return u.at[0].set(0.0).at[-1].set(0.0), w.at[:, 0].set(0.0)
+    def walls(self, u, w):
+        """Normal velocity 0 on the end wall, the bottom and (closed tank) the far wall.
+
+        With the outlet open, the outlet face velocity is whatever `radiate` set."""
+        u = u.at[0].set(0.0)
+        if self.plan.outlet == "wall":
+            u = u.at[-1].set(0.0)
+        return u, w.at[:, 0].set(0.0)
+
+    def radiate(self, s: RansState, params):
+        r"""Outlet face velocity from the Sommerfeld condition $u_t + C u_x = 0$ (upwind),
+        with the local long-wave celerity $C = \sqrt{g (h + \eta_b)}$ at the outlet
+        (PHYSICS.md: a fixed sqrt(g h) is 12% slow at A/h = 0.3)."""
+        eta_b = self.surface_height(s.F)[-1] - params.depth
+        c = jnp.sqrt(G * jnp.maximum(params.depth + eta_b, 1e-6))
+        nu = c * self.plan.dt / self.dx
+        u_b = s.u[-1] - nu * (s.u[-1] - s.u[-2])
+        return s.u.at[-1].set(jnp.where(s.F[-1] > 0, u_b, 0.0))
 
     def project(self, u, w, F, phi0):
         u, w = self.walls(u, w)
@@ -132,15 +150,39 @@ class RansSolver:
     def step(self, s: RansState, params) -> RansState:
         dt, dx, dz = self.plan.dt, self.dx, self.dz
         with jax.named_scope("vof"):
-            F, clipped = _advect(s, dt, dx, dz)
+            F, clipped, out = _advect(s, dt, dx, dz)
+        with jax.named_scope("turbulence"):
+            k, eps, fx, fz = self.stresses(s)
         with jax.named_scope("momentum"):
             adv_u, adv_w = advection(s.u, s.w, dx, dz)
-            u = s.u + dt * (-adv_u + NU_WATER * laplacian(s.u, dx, dz))
-            w = s.w + dt * (-adv_w + NU_WATER * laplacian(s.w, dx, dz) - G)
+            u = s.u + dt * (-adv_u + fx)
+            w = s.w + dt * (-adv_w + fz - G)
+            if self.plan.outlet == "radiation":
+                u = u.at[-1].set(self.radiate(s, params)[-1])
         with jax.named_scope("pressure"):
             u, w, phi, its = self.project(u, w, F, s.phi)
         return RansState(t=s.t + dt, u=u, w=w, F=F, phi=phi, parity=1 - s.parity, cg_iterations=its,
-                         clipped=s.clipped + clipped * dx * dz, outflow=s.outflow)
+                         clipped=s.clipped + clipped * dx * dz, outflow=s.outflow + out * dx * dz, k=k, eps=eps)
+
+    def stresses(self, s: RansState):
+        """(k, eps) advanced one step and the face forces div(sigma) of the viscous and
+        Reynolds stresses, sigma = 2 nu S - <u_i'u_j'>' (turbulence.py)."""
+        dx, dz = self.dx, self.dz
+        G = turb.velocity_gradient(s.u, s.w, dx, dz)
+        dudx, _, _, dwdz = G
+        shear_c = turb.corner_shear(s.u, s.w, dx, dz)
+        if not self.turbulent:
+            return s.k, s.eps, *turb.stress_divergence(2 * NU_WATER * dudx, 2 * NU_WATER * dwdz,
+                                                        NU_WATER * shear_c, dx, dz)
+        c = self.coefficients
+        r_xx, r_zz, r_xz, nu_t = turb.reynolds_stress(s.k, s.eps, G, c, nu_t_cap=turb.NU_T_MAX_OVER_NU * NU_WATER)
+        nu_t = nu_t * jnp.clip(s.F, 0.0, 1.0)
+        k, eps = turb.transport(s.k, s.eps, s.u, s.w, s.F, G, (r_xx, r_zz, r_xz), nu_t, NU_WATER,
+                                self.plan.dt, dx, dz, c)
+        lin_xz = nu_t * (G[1] + G[2])  # linear part of r_xz, taken at the corners instead
+        s_xz_c = (NU_WATER + turb.to_corners(nu_t)) * shear_c - turb.to_corners(r_xz + lin_xz)
+        fx, fz = turb.stress_divergence(2 * NU_WATER * dudx - r_xx, 2 * NU_WATER * dwdz - r_zz, s_xz_c, dx, dz)
+        return k, eps, fx, fz
 
     # -- what the driver reads -----------------------------------------------------
     def surface_height(self, F):
@@ -168,7 +210,7 @@ class RansSolver:
                 "CG iterations": (s.cg_iterations.astype(s.F.dtype), 199.0)}
 
     def fields(self, s: RansState) -> dict:
-        return {"F": s.F, "p": RHO_WATER * s.phi / self.plan.dt,
+        return {"F": s.F, "p": RHO_WATER * s.phi / self.plan.dt, "k": s.k, "eps": s.eps,
                 "u": 0.5 * (s.u[1:] + s.u[:-1]), "w": 0.5 * (s.w[:, 1:] + s.w[:, :-1])}
 
 

@@ -93,43 +93,42 @@ def _water_in_slab(m1, m2, alpha, flip, lo, hi):
 def sweep(F, c_mask, vel, dt, h, dx, dz, axis):
     """One Weymouth-Yue sweep along `axis` (0: x, 1: z) with face velocities `vel`.
 
-    vel has one more entry than F along `axis` (boundary faces included). Returns F*.
+    vel has one more entry than F along `axis` (boundary faces included). Water enters
+    through the last face (an open outlet, where vel < 0 there) with the fraction of the
+    last cell (zero-gradient ghost). Returns (F*, flux out through the last face per row,
+    in cell volumes).
     """
     if axis == 1:
-        F_t, c_t, v_t = F.T, c_mask.T, vel.T
-        out = sweep(F_t, c_t, v_t, dt, h, dz, dx, 0)
-        return out.T
+        out, last = sweep(F.T, c_mask.T, vel.T, dt, h, dz, dx, 0)
+        return out.T, last
     m1, m2, alpha, fx, _ = _plic(F, dx, dz)
     cfl = vel * dt / h  # (n+1, nz), signed fraction of a cell per step
     c_right = jnp.clip(cfl[1:], 0.0, 1.0)  # outflow through the right face of cell i
     c_left = jnp.clip(-cfl[:-1], 0.0, 1.0)  # outflow through the left face of cell i
     out_right = _water_in_slab(m1, m2, alpha, fx, 1 - c_right, 1.0)
     out_left = _water_in_slab(m1, m2, alpha, fx, 0.0, c_left)
-    # flux through each interior face, positive to +x, in cell-volume units
+    # flux through each face, positive to +x, in cell-volume units
     flux = jnp.zeros_like(vel)
     flux = flux.at[1:].add(out_right).at[:-1].add(-out_left)
+    inflow = jnp.clip(-cfl[-1], 0.0, 1.0) * F[-1]  # through the last face from the ghost
+    flux = flux.at[-1].add(-inflow)
     div = cfl[1:] - cfl[:-1]
-    return F - (flux[1:] - flux[:-1]) + c_mask * div
-
-
-def boundary_flux(F, vel, dt, h, dx, dz):
-    """Water volume fraction fluxed out through the last face along x (outlet), per cell row."""
-    m1, m2, alpha, fx, _ = _plic(F, dx, dz)
-    c = jnp.clip(vel[-1] * dt / h, 0.0, 1.0)
-    return _water_in_slab(m1[-1], m2[-1], alpha[-1], fx[-1], 1 - c, 1.0)
+    return F - (flux[1:] - flux[:-1]) + c_mask * div, flux[-1]
 
 
 def advect(F, u, w, dt, dx, dz, x_first: bool):
-    """F after one step of split PLIC advection; (F, clipped volume fraction sum)."""
+    """One step of split PLIC advection: (F, clipped, outflow), the last two summed over
+    the domain in cell volumes (clipped: added by clipping to [0, 1]; outflow: left
+    through the outlet face x = L)."""
     c_mask = (F > 0.5).astype(F.dtype)
     if x_first:
-        F = sweep(F, c_mask, u, dt, dx, dx, dz, 0)
-        F = sweep(F, c_mask, w, dt, dz, dx, dz, 1)
+        F, out = sweep(F, c_mask, u, dt, dx, dx, dz, 0)
+        F, _ = sweep(F, c_mask, w, dt, dz, dx, dz, 1)
     else:
-        F = sweep(F, c_mask, w, dt, dz, dx, dz, 1)
-        F = sweep(F, c_mask, u, dt, dx, dx, dz, 0)
+        F, _ = sweep(F, c_mask, w, dt, dz, dx, dz, 1)
+        F, out = sweep(F, c_mask, u, dt, dx, dx, dz, 0)
     clipped = jnp.sum(jnp.clip(F, 0.0, 1.0) - F)
-    return jnp.clip(F, 0.0, 1.0), clipped
+    return jnp.clip(F, 0.0, 1.0), clipped, jnp.sum(out)
 
 
 def fractions_below(surface, x_edges, z_edges, n_sub: int = 16):

@@ -1,0 +1,150 @@
+"""The grid solver without the box: still water, hydrostatics, waves, dam break, VOF."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from conftest import read_shared_csv
+
+import plungerjax as pj
+from plungerjax.rans.vof import fractions_below
+from plungerjax.scene import Column, G
+from plungerjax.simulate import run
+from plungerjax.solver import get_solver
+
+
+def tank(length, depth, height=0.2, gauges=(0.05,), column=None):
+    water = pj.Water(depth=0.0, column=column) if column else pj.Water(depth=depth)
+    return pj.Scene(name="tank", flume=pj.Flume(length=length, height=height), water=water, box=None,
+                    gauges=pj.Gauges(x=gauges))
+
+
+def make(scene, t_end, resolution="coarse", snapshots=(), **kw):
+    plan = pj.plan(scene, "rans", resolution=resolution, precision="float64", t_end=t_end,
+                   turbulence="laminar", **kw)
+    plan = plan.replace(snapshot_outputs=tuple(snapshots))
+    return get_solver("rans", scene, plan), plan, scene.params().astype(jnp.float64)
+
+
+def with_surface(solver, state, surface):
+    F = fractions_below(surface, solver.x_edges, solver.z_edges, n_sub=32).astype(state.F.dtype)
+    return type(state)(**{**state.__dict__, "F": F})
+
+
+def test_still_water_stays_still_and_is_hydrostatic():
+    scene = tank(0.5, 0.1037)  # a surface inside a cell
+    solver, plan, params = make(scene, 1.0, snapshots=(100,))
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    assert float(jnp.max(jnp.abs(state.u))) < 1e-6 and float(jnp.max(jnp.abs(state.w))) < 1e-6
+    assert np.max(np.abs(obs.eta)) < 1e-6
+    p = np.asarray(snaps[100]["p"])[:, : int(0.09 / plan.dz)]
+    z = (np.arange(p.shape[1]) + 0.5) * plan.dz
+    exact = 1000 * G * (0.1037 - z)
+    assert np.max(np.abs(p / exact[None, :] - 1)) < 0.005
+
+
+def _sloshing(amplitude, t_end, length=0.4, depth=0.1, snapshots=()):
+    scene = tank(length, depth, gauges=(0.05,))
+    solver, plan, params = make(scene, t_end, snapshots=snapshots)
+    k = np.pi / length
+    state = with_surface(solver, solver.init(params), lambda x: depth + amplitude * jnp.cos(k * x))
+    solver.init = lambda p, s=state: s  # start from the displaced surface
+    return solver, plan, params, k
+
+
+def test_standing_wave_frequency():
+    """First mode of a closed tank: omega^2 = g k tanh(k h) within 1%."""
+    solver, plan, params, k = _sloshing(0.002, 2.0)
+    _, obs, _ = run(solver, params, plan, progress=False)
+    eta = np.asarray(obs.eta[:, 0])
+    t = np.arange(eta.size) * plan.output_dt
+    s = np.sign(eta)
+    i = np.flatnonzero(s[1:] != s[:-1])
+    crossings = t[i] - eta[i] * (t[i + 1] - t[i]) / (eta[i + 1] - eta[i])
+    period = 2 * np.mean(np.diff(crossings))
+    omega = 2 * np.pi / period
+    exact = np.sqrt(G * k * np.tanh(k * 0.1))
+    assert len(crossings) >= 4
+    assert abs(omega / exact - 1) < 0.01, (omega, exact)
+
+
+def test_sloshing_conserves_volume_and_stays_sharp():
+    solver, plan, params, _ = _sloshing(0.02, 2.0, snapshots=(200,))
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    vol = np.asarray(obs.water_volume)
+    clipped = float(state.clipped)
+    assert abs(vol[-1] / vol[0] - 1) < 1e-6
+    assert abs(clipped) / vol[0] < 1e-6  # reported apart
+    assert sharpness(np.asarray(snaps[200]["F"]), plan.dx, plan.dz) >= 0.95
+
+
+def sharpness(F, dx, dz):
+    """Fraction of mixed cells (0 < F < 1) within 1.5 cells of the F = 1/2 contour."""
+    pts = []
+    for axis, h in ((0, dx), (1, dz)):
+        a = np.take(F, np.arange(F.shape[axis] - 1), axis)
+        b = np.take(F, np.arange(1, F.shape[axis]), axis)
+        i, j = np.nonzero((a - 0.5) * (b - 0.5) < 0)
+        frac = (0.5 - a[i, j]) / (b[i, j] - a[i, j])
+        x = (i + 0.5 + (frac if axis == 0 else 0)) * dx
+        z = (j + 0.5 + (frac if axis == 1 else 0)) * dz
+        pts.append(np.column_stack([x, z]))
+    pts = np.concatenate(pts)
+    mi, mj = np.nonzero((F > 1e-6) & (F < 1 - 1e-6))
+    cells = np.column_stack([(mi + 0.5) * dx, (mj + 0.5) * dz])
+    d = np.sqrt((((cells[:, None, :] - pts[None, :, :]) / np.array([dx, dz])) ** 2).sum(-1)).min(1)
+    return float(np.mean(d <= 1.5))
+
+
+def connected_volume_fraction(F, threshold=1e-6):
+    """Share of the water volume in cells connected (4-neighbours) to the largest body."""
+    wet = F > threshold
+    label = -np.ones(F.shape, int)
+    sizes = []
+    for start in zip(*np.nonzero(wet)):
+        if label[start] >= 0:
+            continue
+        stack, lab, vol = [start], len(sizes), 0.0
+        label[start] = lab
+        while stack:
+            i, j = stack.pop()
+            vol += F[i, j]
+            for a, b in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+                if 0 <= a < F.shape[0] and 0 <= b < F.shape[1] and wet[a, b] and label[a, b] < 0:
+                    label[a, b] = lab
+                    stack.append((a, b))
+        sizes.append(vol)
+    return max(sizes) / sum(sizes)
+
+
+@pytest.mark.parametrize("n2", [1, 2])
+def test_dam_break_against_martin_moyce(shared_data, n2):
+    """Front Z(T) RMS error <= 10% at the coarse preset (fitted gate shift |dT| <= 0.3);
+    residual height H(tau) within 0.05; no flotsam; volume conserved."""
+    a = 0.1
+    n = np.sqrt(n2)
+    scene = tank(0.6, 0.0, height=0.4, gauges=(0.55,), column=Column(a, n2 * a))
+    t_end = 3.4 / n / np.sqrt(G / a)
+    solver, plan, params = make(scene, t_end, chunk_outputs=100)
+    plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
+    solver, _, _ = get_solver("rans", scene, plan), None, None
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    times = np.array(sorted(snaps)) * plan.output_dt
+    F = np.stack([np.asarray(snaps[k]["F"]) for k in sorted(snaps)])
+    H = F.sum(2) * plan.dz
+    front = np.array([(np.flatnonzero(h >= 0.5 * plan.dz).max() + 1) * plan.dx for h in H]) / a
+    T = n * times * np.sqrt(G / a)
+    ref = read_shared_csv(shared_data / f"dambreak_martin_moyce1952_n2-{n2}_front.csv")
+    m = (ref["T"] >= 0.84) & (ref["T"] <= 3.33)
+    shifts = np.linspace(-0.3, 0.3, 61)
+    rms = [np.sqrt(np.mean(((np.interp(ref["T"][m] - dT, T, front) - ref["Z"][m]) / ref["Z"][m]) ** 2))
+           for dT in shifts]
+    best = int(np.argmin(rms))
+    print(f"\ndam break n^2={n2}: front RMS {rms[best]:.3f} at dT = {shifts[best]:+.2f}")
+    assert rms[best] < 0.10
+    refh = read_shared_csv(shared_data / f"dambreak_martin_moyce1952_n2-{n2}_height.csv")
+    mh = refh["tau"] <= 2.5
+    Hw = H[:, 0] / (n2 * a)
+    assert np.max(np.abs(np.interp(refh["tau"][mh], times * np.sqrt(G / a), Hw) - refh["H"][mh])) < 0.05
+    assert connected_volume_fraction(F[-1]) > 0.999
+    vol = np.asarray(obs.water_volume)
+    assert abs(vol[-1] / vol[0] - 1) < 1e-6
