@@ -19,8 +19,8 @@ def tank(length, depth, height=0.2, gauges=(0.05,), column=None):
 
 
 def make(scene, t_end, resolution="coarse", snapshots=(), **kw):
-    plan = pj.plan(scene, "rans", resolution=resolution, precision="float64", t_end=t_end,
-                   turbulence="laminar", **kw)
+    kw = {"turbulence": "laminar", **kw}
+    plan = pj.plan(scene, "rans", resolution=resolution, precision="float64", t_end=t_end, **kw)
     plan = plan.replace(snapshot_outputs=tuple(snapshots))
     return get_solver("rans", scene, plan), plan, scene.params().astype(jnp.float64)
 

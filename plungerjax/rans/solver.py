@@ -64,7 +64,7 @@ class RansSolver:
 
     def __init__(self, scene, plan):
         if scene.box is not None:
-            raise SolverNotAvailable("the box on the grid (cut cells, implicit coupling) is issue #4; "
+            raise SolverNotAvailable("the box on the grid (cut cells, implicit coupling) is not yet available (issue #4); "
                                      "the grid solver runs scenes without a [box] for now")
         self.turbulent = plan.turbulence == "k-epsilon"
         self.coefficients = Coefficients()
