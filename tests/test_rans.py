@@ -148,3 +148,60 @@ def test_dam_break_against_martin_moyce(shared_data, n2):
     assert connected_volume_fraction(F[-1]) > 0.999
     vol = np.asarray(obs.water_volume)
     assert abs(vol[-1] / vol[0] - 1) < 1e-6
+
+
+def solitary_run(eps, flume, gauges, t_end, resolution="coarse", depth=0.1, crest=0.7, every=2):
+    scene = pj.Scene(name="solitary", flume=pj.Flume(length=flume, height=0.3),
+                     water=pj.Water(depth=depth, solitary=pj.scene.Solitary(eps * depth, crest)), box=None,
+                     gauges=pj.Gauges(x=gauges))
+    solver, plan, params = make(scene, t_end, resolution=resolution, chunk_outputs=20)
+    plan = plan.replace(snapshot_outputs=tuple(range(0, plan.n_outputs + 1, every)))
+    solver = get_solver("rans", scene, plan)
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    return solver, plan, obs, snaps
+
+
+def crest_track(solver, plan, snaps, depth):
+    """Crest position and height from the column heights (parabola through the top 3)."""
+    xs, hs = [], []
+    for k in sorted(snaps):
+        H = np.asarray(snaps[k]["F"]).sum(1) * plan.dz - depth
+        i = int(np.argmax(H))
+        y0, y1, y2 = H[i - 1], H[i], H[i + 1]
+        d = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
+        xs.append(float(solver.xc[i]) + d * plan.dx)
+        hs.append(y1 - 0.25 * (y0 - y2) * d)
+    return np.array(sorted(snaps)) * plan.output_dt, np.array(xs), np.array(hs)
+
+
+def test_solitary_wave_celerity_and_amplitude(shared_data):
+    """A/h = 0.3 over 10 depths: celerity within 1% of the exact Euler value, crest kept
+    within 3% (the coarse grid; benchmarks/ runs the paper grid)."""
+    t = read_shared_csv(shared_data / "solitary_wave_celerity_exact_vs_theories.csv")
+    c_exact = float(t["Fr_exact"][np.isclose(t["A_over_h"], 0.3)][0]) * np.sqrt(G * 0.1)
+    solver, plan, obs, snaps = solitary_run(0.3, 2.6, (2.0,), 1.0 / c_exact + 0.1)
+    time, x, a = crest_track(solver, plan, snaps, 0.1)
+    m = time > 0.15
+    c = np.polyfit(time[m], x[m], 1)[0]
+    travelled = (x[-1] - x[0]) / 0.1
+    print(f"\nsolitary A/h=0.3 coarse: c/c_exact - 1 = {c / c_exact - 1:+.4f}, crest {a[-1] / a[0]:.4f} "
+          f"after {travelled:.1f} depths")
+    assert travelled >= 10
+    assert abs(c / c_exact - 1) < 0.01
+    assert abs(a[-1] / a[0] - 1) < 0.03
+    total = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics["outflow_volume"])
+    assert abs(total[-1] / total[0] - 1) < 1e-6
+
+
+def test_outlet_passes_a_solitary_wave():
+    """Reflection from the radiation outlet under 3% of A: the gauge record of a cropped
+    domain with the outlet minus that of a long closed tank (same wave, same grid)."""
+    open_solver, open_plan, open_obs, _ = solitary_run(0.3, 12.0, (1.0,), 2.0, crest=0.6, every=1000)
+    assert open_plan.outlet == "radiation" and open_plan.length < 1.7
+    _, _, long_obs, _ = solitary_run(0.3, 4.0, (1.0, 3.9), 2.0, crest=0.6, every=1000)
+    diff = np.abs(np.asarray(open_obs.eta[:, 0]) - np.asarray(long_obs.eta[:, 0]))
+    print(f"\noutlet reflection: {diff.max() / 0.03:.4f} of A")
+    assert diff.max() < 0.03 * 0.03
+    total = np.asarray(open_obs.water_volume) + np.asarray(open_obs.diagnostics["outflow_volume"])
+    assert abs(total[-1] / total[0] - 1) < 1e-6
+    assert float(open_obs.diagnostics["outflow_volume"][-1]) > 0.9 * 0.03 * 0.1 * 1.37  # the wave's mass left
