@@ -31,13 +31,19 @@ the motion (friction power $-F_f W' \le 0$) and has gradients. Models of N:
 $[x]_+$ is a C^1 ramp (exactly 0 for x <= 0). PHYSICS.md explains why the default is not
 the Coulomb model.
 
-Bottom stop. A stiff, critically damped, C^1 penalty that acts over the last
-``stop_length`` (one cell height or one particle spacing) above the flume bottom:
-$R = M [\omega^2 r(c) - 2 \omega W' r'(c)]$, $c = \ell_{stop} - Z'$,
-$\omega = 4 V_{stop} / \ell_{stop}$, with r the C^1 ramp. Its implicit treatment keeps it
-stable; it stops a box arriving at 1 m/s within about 0.1 stop_length of the contact
-level and holds it at rest (static offset $g / \omega^2 \approx 10^{-6}$ m at the paper
-grid). The stop time is the first time the gap falls below stop_length.
+Bottom stop: a smooth clamp over the last ``stop_length`` (one cell height or one
+particle spacing) above the flume bottom, which then holds the box, as the paper holds
+it once the gap is below one cell. The velocity from the body equation is multiplied by
+$s(x) = 3x^2 - 2x^3$, $x = (Z_{min}/\ell_{stop} - 1/2) / (1/2)$ clipped to [0, 1], where
+Z_min is the lowest gap reached so far (including this step's prediction Z + dt W). The
+box thus slows smoothly inside the last cell, comes to rest between half a cell and
+one cell above the bottom (never on it), and stays held against
+upward fluid forces too (the water film a grid leaves under a resting box would
+otherwise lift it, which the real box, resting on the flume bottom, does not feel).
+Everything is continuous in the parameters (Z_min is a running minimum of a continuous
+trajectory), so gradients across the stop agree with finite differences. The contact
+force R = M (W'_clamped - W'_free) / dt is reported. The stop time is the first time
+the gap falls below stop_length.
 """
 
 from __future__ import annotations
@@ -52,19 +58,20 @@ from .scene import G, RHO_WATER
 NEWTON_STEPS = 12
 W_EPS = 0.01  # [m s^-1] velocity scale of the smooth sign of the friction
 N_EPS_FRACTION = 1e-3  # ramp width of the normal force, as a fraction of the box weight
-STOP_SPEED = 1.0  # [m s^-1] speed scale of the bottom stop (plan.py uses the same)
 NO_STOP = -1.0  # t_stop before the box has stopped
 
 
 class BodyState(eqx.Module):
     """z: box bottom above the flume bottom [m]; w: vertical velocity [m s^-1];
     held: 1.0 once the gap under the box fell below stop_length, else 0.0;
-    t_stop: the time that first happened [s] (NO_STOP = -1 before)."""
+    t_stop: the time that first happened [s] (NO_STOP = -1 before);
+    z_min: the lowest gap reached so far [m] (the stop's clamp)."""
 
     z: jax.Array
     w: jax.Array
     held: jax.Array
     t_stop: jax.Array
+    z_min: jax.Array
 
 
 class FluidForce(eqx.Module):
@@ -94,10 +101,6 @@ class BodyModel(eqx.Module):
     height: float = eqx.field(static=True)
     stop_length: float = eqx.field(static=True)
     friction_model: str = eqx.field(static=True, default="excess")
-
-    @property
-    def omega_stop(self) -> float:
-        return 4.0 * STOP_SPEED / self.stop_length
 
 
 class BodyForces(eqx.Module):
@@ -149,23 +152,23 @@ def normal_force(fx, fx_hydro, weight, model: str):
     raise ValueError(f"friction_model = {model!r}: allowed 'excess', 'coulomb', 'none'")
 
 
-def contact_force(z_new, w_new, mass, model: BodyModel):
-    """Smooth bottom stop R(Z', W') (module docstring) [N m^-1]."""
-    om = model.omega_stop
-    c = model.stop_length - z_new  # compression of the contact layer
-    eps = 0.1 * model.stop_length
-    return mass * (om * om * ramp(c, eps) - 2.0 * om * w_new * ramp_slope(c, eps))
+STOP_HOLD = 0.5  # the clamp closes fully at this fraction of stop_length above the bottom
+
+
+def stop_factor(z_min, stop_length):
+    """s = 3x^2 - 2x^3 with x = clip((z_min/l - H)/(1 - H), 0, 1), H = STOP_HOLD:
+    1 above the last cell, 0 (held) from H l down."""
+    x = jnp.clip((z_min / stop_length - STOP_HOLD) / (1.0 - STOP_HOLD), 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
 
 
 def _balance(w_new, state: BodyState, force: FluidForce, mu, mass, model: BodyModel, dt):
-    """Residual of the implicit body equation and the forces in it."""
-    z_new = state.z + 0.5 * dt * (state.w + w_new)  # trapezoidal position update
+    """Residual of the implicit body equation (without the stop) and the forces in it."""
     fz = force.fz0 + force.fz1 * w_new
     normal = normal_force(force.fx0 + force.fx1 * w_new, force.fx_hydro, mass * G, model.friction_model)
     friction = mu * normal * smooth_sign(w_new)  # F_f = mu N s(W)
-    contact = contact_force(z_new, w_new, mass, model)
-    residual = mass * (w_new - state.w) / dt + mass * G - fz + friction - contact  # M dW/dt = -Mg + Fz - Ff + R
-    return residual, BodyForces(fluid=fz, friction=friction, contact=contact, normal=normal)
+    residual = mass * (w_new - state.w) / dt + mass * G - fz + friction  # M dW/dt = -Mg + Fz - Ff
+    return residual, BodyForces(fluid=fz, friction=friction, contact=jnp.zeros_like(fz), normal=normal)
 
 
 def box_mass(params, model: BodyModel):
@@ -192,14 +195,21 @@ def solve_velocity(state: BodyState, force: FluidForce, params, model: BodyModel
 
 def body_step(state: BodyState, force: FluidForce, params, model: BodyModel, dt, t_new):
     """Advance the box one step to time t_new; returns (new state, forces)."""
-    w_new, forces = solve_velocity(state, force, params, model, dt)
-    z_new = state.z + 0.5 * dt * (state.w + w_new)
+    w_free, forces = solve_velocity(state, force, params, model, dt)
+    s = stop_factor(jnp.minimum(state.z_min, state.z + dt * state.w), model.stop_length)
+    w_new = s * w_free  # the smooth stop (module docstring)
+    mass = box_mass(params, model)
+    fluid = force.fz0 + force.fz1 * w_new
+    forces = BodyForces(fluid=fluid, friction=forces.friction, contact=mass * (w_new - w_free) / dt,
+                        normal=forces.normal)
+    z_new = state.z + 0.5 * dt * (state.w + w_new)  # trapezoidal: free fall is exact
     stopped_now = (z_new < model.stop_length) & (state.held < 0.5)
     held = jnp.where(z_new < model.stop_length, jnp.ones_like(state.held), state.held)
     t_stop = jnp.where(stopped_now, jnp.asarray(t_new, state.t_stop.dtype), state.t_stop)
-    return BodyState(z=z_new, w=w_new, held=held, t_stop=t_stop), forces
+    return BodyState(z=z_new, w=w_new, held=held, t_stop=t_stop, z_min=jnp.minimum(state.z_min, z_new)), forces
 
 
 def body_init(z0, dtype=jnp.float32) -> BodyState:
     z0 = jnp.asarray(z0, dtype)
-    return BodyState(z=z0, w=jnp.zeros_like(z0), held=jnp.zeros_like(z0), t_stop=jnp.full_like(z0, NO_STOP))
+    return BodyState(z=z0, w=jnp.zeros_like(z0), held=jnp.zeros_like(z0), t_stop=jnp.full_like(z0, NO_STOP),
+                     z_min=z0)

@@ -16,7 +16,6 @@ speeds the scene can produce, checked at run time by the driver's guards:
     SPH:   c0  = 10 u_max                           Mach <= 0.1 (PHYSICS.md, Tait EOS)
            dt <= 0.2 h / (c0 + u_max)               acoustic CFL
            dt <= 0.25 sqrt(h / g)                   body-force limit
-    both:  dt <= 1 / omega_stop                     the bottom stop's contact stiffness
 
 dt is then shortened so that an integer number of steps fills one output interval.
 """
@@ -231,8 +230,6 @@ def plan(
         dp = h = c0 = 0.0
         stop_length = dz
         dt_max = min(CFL_GRID * min(dx, dz) / u_max, 0.25 * min(dx, dz) ** 2 / NU_WATER)
-    omega_stop = 4.0 * STOP_SPEED / stop_length  # body.py, smooth stop
-    dt_max = min(dt_max, 1.0 / omega_stop)
 
     output_dt = 1.0 / scene.run.output_rate
     steps_per_output = max(1, math.ceil(output_dt / dt_max - 1e-9))

@@ -1,3 +1,4 @@
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -23,7 +24,7 @@ def trajectory(z0, force_fn, n, dt, params=PARAMS, model=MODEL, w0=0.0):
         return s, (s.z, s.w, f.friction, f.normal)
 
     s0 = body_init(z0, jnp.float64)
-    s0 = s0.__class__(z=s0.z, w=jnp.asarray(w0, jnp.float64), held=s0.held, t_stop=s0.t_stop)
+    s0 = eqx.tree_at(lambda b: b.w, s0, jnp.asarray(w0, jnp.float64))
     s, out = lax.scan(step, s0, jnp.arange(n))
     return s, out
 
@@ -85,7 +86,7 @@ def test_friction_opposes_motion_and_never_adds_energy():
     @jax.vmap
     def one(w, fx, fh):
         s = body_init(0.3, jnp.float64)
-        s = s.__class__(z=s.z, w=w, held=s.held, t_stop=s.t_stop)
+        s = eqx.tree_at(lambda b: b.w, s, w)
         s1, f = body_step(s, FluidForce.constant(fz=m * G, fx=fx, fx_hydro=fh), PARAMS, MODEL, dt, dt)
         return f.normal, f.friction * s1.w
 
@@ -128,9 +129,22 @@ def test_stop_holds_the_box_and_records_the_time():
     assert abs(float(s.t_stop) - t_expected) <= dt
     z, w = np.asarray(z), np.asarray(w)
     after = np.arange(z.size) * dt > t_expected + 0.05
-    assert np.all(z > 0) and np.all(z[after] < MODEL.stop_length)  # held above the bottom
-    assert np.max(np.abs(w[after])) < 1e-6
-    assert np.all(np.abs(np.diff(w)) < 1.5 * 4 * 1.0 / MODEL.stop_length * 1.0 * dt * 3)  # no jump
+    assert np.all(z > 0.5 * MODEL.stop_length) and np.all(z[after] < MODEL.stop_length)  # held above the bottom
+    speed = np.abs(w[after])
+    assert np.all(np.diff(speed) <= 1e-15) and speed[-1] < 2e-4  # the creep into the hold decays
+
+
+def test_stop_holds_against_an_upward_force():
+    """Once down, the box stays down even when the fluid pushes up with twice its weight."""
+    dt, m = 2.5e-4, float(box_mass(PARAMS, MODEL))
+
+    def force(s):  # no force while falling, then 2 M g upward once the box is held
+        return FluidForce.constant(fz=jnp.where(s.z_min < 0.55 * MODEL.stop_length, 2 * m * G, 0.0))
+
+    s, (z, w, *_) = trajectory(0.03, force, 6000, dt)
+    z = np.asarray(z)
+    assert float(s.held) == 1.0 and z.max() < 0.03 + 1e-12
+    assert np.all(z[2000:] < MODEL.stop_length) and z[-1] - z[3000] < 1e-5
 
 
 def _z_end(params, force, n=800, dt=5e-4, z0=0.06):
@@ -141,7 +155,7 @@ def _z_end(params, force, n=800, dt=5e-4, z0=0.06):
     return lax.scan(step, body_init(z0, jnp.float64), jnp.arange(n))[0].z
 
 
-@pytest.mark.parametrize("name,delta", [("friction", 1e-5), ("density", 1e-2), ("start", 1e-6)])
+@pytest.mark.parametrize("name,delta", [("friction", 1e-5), ("density", 1e-2), ("start", 1e-7)])
 def test_gradients_through_friction_and_stop_match_finite_differences(name, delta):
     """z after 0.4 s (the stop included) against the friction coefficient and the box mass."""
     m = float(box_mass(PARAMS, MODEL))

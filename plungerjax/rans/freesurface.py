@@ -28,8 +28,18 @@ THETA_MIN = 0.05
 EXTENSION_SWEEPS = 3
 
 
-def water_mask(F):
-    return (F >= 0.5).astype(F.dtype)
+V_MIN = 1e-9  # cells with less open volume are solid (inside the box)
+
+
+def water_mask(F, V=None):
+    """1 where a cell is water: at least half of its open (not box) part is filled."""
+    if V is None:
+        return (F >= 0.5).astype(F.dtype)
+    return ((F >= 0.5 * V) & (V > V_MIN)).astype(F.dtype)
+
+
+def relative(F, V):
+    return F if V is None else jnp.where(V > V_MIN, F / jnp.where(V > V_MIN, V, 1.0), 0.0)
 
 
 def _theta(F_w, F_a):
@@ -41,6 +51,7 @@ def face_weights(F, liq):
 
     Returns bx (nx-1, nz), gx_lo, gx_hi and the same for z: g*_lo is 1/theta where the
     low-index cell is water and the high-index one air (else 0), g*_hi the converse.
+    F here is the water fraction of the open part of each cell.
     """
     def along(axis):
         lo = jnp.take(liq, jnp.arange(liq.shape[axis] - 1), axis)
@@ -55,31 +66,45 @@ def face_weights(F, liq):
     return along(0), along(1)
 
 
-def poisson_stencil(F, dx, dz, open_top: bool = True) -> Stencil:
-    """-div grad phi with p = 0 at the interface (GFM), identity rows in air cells."""
-    liq = water_mask(F)
-    (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(F, liq)
+def poisson_stencil(F, dx, dz, open_top: bool = True, V=None, Ax=None, Az=None) -> Stencil:
+    """-div(A grad phi) with p = 0 at the interface (GFM), identity rows in air and box.
+
+    V: open volume fractions (nx, nz); Ax (nx+1, nz), Az (nx, nz+1): open face fractions
+    (cut cells, box.py); all 1 without a box.
+    """
+    liq = water_mask(F, V)
+    (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(relative(F, V), liq)
+    if Ax is not None:
+        ax, az = Ax[1:-1], Az[:, 1:-1]
+        bx, gxl, gxh, bz, gzl, gzh = bx * ax, gxl * ax, gxh * ax, bz * az, gzl * az, gzh * az
+        top = Az[:, -1]
+    else:
+        top = 1.0
     d = jnp.zeros_like(F)
     d = d.at[:-1, :].add(gxl / dx**2).at[1:, :].add(gxh / dx**2)
     d = d.at[:, :-1].add(gzl / dz**2).at[:, 1:].add(gzh / dz**2)
     if open_top:
-        d = d.at[:, -1].add(liq[:, -1] * 2.0 / dz**2)
+        d = d.at[:, -1].add(top * liq[:, -1] * 2.0 / dz**2)
+    # identity rows in air and solid cells (and in water cells cut off from every face)
     d = d + (1 - liq) / dx**2
     return Stencil(bx=bx, bz=bz, d=d, dx=dx, dz=dz)
 
 
-def divergence(u, w, dx, dz):
-    return (u[1:, :] - u[:-1, :]) / dx + (w[:, 1:] - w[:, :-1]) / dz
+def divergence(u, w, dx, dz, Ax=None, Az=None):
+    """sum over the faces of A u / h: the rate the fluid leaves each cell (per cell volume)."""
+    if Ax is None:
+        return (u[1:, :] - u[:-1, :]) / dx + (w[:, 1:] - w[:, :-1]) / dz
+    return (Ax[1:] * u[1:] - Ax[:-1] * u[:-1]) / dx + (Az[:, 1:] * w[:, 1:] - Az[:, :-1] * w[:, :-1]) / dz
 
 
-def pressure_gradient(phi, F, dx, dz, open_top: bool = True):
+def pressure_gradient(phi, F, dx, dz, open_top: bool = True, V=None, Ax=None, Az=None):
     """Face gradients of phi (interior faces; 0 on walls), GFM across water-air faces.
 
-    Returns (gx (nx+1, nz), gz (nx, nz+1), known_x, known_z): known marks faces that
+    Returns (gx (nx+1, nz), gz (nx, nz+1), known_x, known_z): known marks open faces that
     touch a water cell (corrected by the projection).
     """
-    liq = water_mask(F)
-    (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(F, liq)
+    liq = water_mask(F, V)
+    (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(relative(F, V), liq)
     gx_in = bx * (phi[1:] - phi[:-1]) / dx - gxl * phi[:-1] / dx + gxh * phi[1:] / dx
     gz_in = bz * (phi[:, 1:] - phi[:, :-1]) / dz - gzl * phi[:, :-1] / dz + gzh * phi[:, 1:] / dz
     gx = jnp.zeros((F.shape[0] + 1, F.shape[1]), F.dtype).at[1:-1].set(gx_in)
@@ -88,6 +113,8 @@ def pressure_gradient(phi, F, dx, dz, open_top: bool = True):
         gz = gz.at[:, -1].set(liq[:, -1] * (0.0 - phi[:, -1]) / (0.5 * dz))
     kx = jnp.zeros_like(gx).at[1:].add(liq).at[:-1].add(liq) > 0
     kz = jnp.zeros_like(gz).at[:, 1:].add(liq).at[:, :-1].add(liq) > 0
+    if Ax is not None:
+        kx, kz = kx & (Ax > 0), kz & (Az > 0)
     return gx, gz, kx, kz
 
 

@@ -2,14 +2,19 @@ r"""The grid solver: one step of the RANS/VOF model on a MAC grid (Lin & Liu 199
 
 Order of one step (each piece a named scope, so profiles show it):
 
-1. `vof`: F advected by the current face velocities (PLIC, Weymouth-Yue split;
-   the sweep order alternates every step), vof.py.
-2. `momentum`: the predictor u* = u + dt [-(u.grad)u + div(nu grad u) + g] on faces
-   that touch water, momentum.py.
-3. `pressure`: -div grad phi = -div u* in the water (p = rho phi / dt = 0 at the
-   interface, ghost fluid), multigrid-preconditioned CG warm-started from the last
-   phi, pressure.py and freesurface.py.
-4. `correction`: u = u* - grad phi; velocities extended into the air; wall faces set.
+1. `turbulence`: k and eps advanced, viscous and Reynolds stresses, turbulence.py.
+2. `momentum`: the predictor u* = u + dt [-(u.grad)u + div(sigma) + g], momentum.py;
+   the outlet face from the radiation condition.
+3. `pressure`: -div(A grad phi) = -div(A u*) - dV/dt in the water (p = rho phi / dt = 0
+   at the interface, ghost fluid), multigrid-preconditioned CG warm-started, pressure.py
+   and freesurface.py. With the box, implicit coupling (DESIGN.md choice 2): the box's
+   mean velocity over the step, (W + W')/2, sets dV/dt, so phi = phi0 + W' phi1 (two
+   solves), the force on the box is affine in W', and body.py solves for W'; a third,
+   warm-started solve then uses the exact open-volume change of the step (box.py), so
+   the water volume is conserved exactly even when the box bottom crosses a face.
+4. `correction`: u = u* - grad phi; velocities extended into the air; box faces set.
+5. `vof`: F advected by the new velocities (PLIC, Weymouth-Yue split, order alternating
+   every step) from the open volumes before the step to those after it, vof.py.
 
 Continuity (Eq. 1) holds in every water cell to the CG tolerance; the VOF scheme then
 conserves the water volume to that tolerance.
@@ -22,7 +27,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from ..errors import SceneError, SolverNotAvailable
+from ..errors import SceneError
 from ..gauges import eta_at
 from ..scene import G, NU_WATER, RHO_WATER
 from ..solver import Observation
@@ -32,7 +37,9 @@ from .momentum import advection
 from .turbulence import Coefficients
 from .pressure import solve
 from .initial import solitary_velocity
+from .box import BoxGrid
 from .vof import advect, fractions_below
+from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
 from ..waves import solitary_celerity, solitary_surface
 
 
@@ -53,19 +60,19 @@ class RansState(eqx.Module):
     outflow: jax.Array
     k: jax.Array
     eps: jax.Array
+    body: BodyState
+    forces: jax.Array  # the last step's (fluid, friction, contact, normal) [N/m]
+    phi1: jax.Array  # the pressure response to the box velocity (warm start)
 
 
-K0 = 1e-8  # [m^2 s^-2] seed turbulence: u' = 1e-4 m/s
-EPS0 = 0.09 * K0**2 / (0.1 * NU_WATER)  # nu_t = 0.1 nu at the start
+K0 = 1e-5  # [m^2 s^-2] seed turbulence: u' ~ 3 mm/s
+EPS0 = 1e-4  # [m^2 s^-3]: time scale k/eps = 0.1 s, nu_t = 0.09 nu at the start
 
 
 class RansSolver:
     name = "rans"
 
     def __init__(self, scene, plan):
-        if scene.box is not None:
-            raise SolverNotAvailable("the box on the grid (cut cells, implicit coupling) is not yet available (issue #4); "
-                                     "the grid solver runs scenes without a [box] for now")
         self.turbulent = plan.turbulence == "k-epsilon"
         self.coefficients = Coefficients()
         self.scene, self.plan = scene, plan
@@ -76,6 +83,12 @@ class RansSolver:
         self.x_edges = (jnp.arange(self.nx + 1) * self.dx).astype(dt)
         self.z_edges = (jnp.arange(self.nz + 1) * self.dz).astype(dt)
         self.gauges_x = jnp.asarray(scene.gauges.x, dt)
+        self.box = None
+        if scene.box is not None:
+            b = scene.box
+            self.box = BoxGrid(b.length, b.height, self.nx, self.nz, self.dx, self.dz, dt)
+            self.body_model = BodyModel(length=b.length, height=b.height, stop_length=plan.stop_length,
+                                        friction_model=plan.friction_model)
         if max(scene.gauges.x) >= float(self.xc[-1]):
             raise SceneError("gauges.x", max(scene.gauges.x), f"< {float(self.xc[-1]):.4g} m (last cell centre)")
 
@@ -94,14 +107,26 @@ class RansSolver:
 
     def init(self, params) -> RansState:
         dt = self.plan.dtype
-        F = self.initial_fraction(params).astype(dt)
+        if self.box is not None:
+            Z0 = params.depth + params.start
+            F = self.box.water_at_rest(Z0, params.depth).astype(dt)
+        else:
+            Z0 = jnp.asarray(-1.0)
+            F = self.initial_fraction(params).astype(dt)
         u = jnp.zeros((self.nx + 1, self.nz), dt)
         w = jnp.zeros((self.nx, self.nz + 1), dt)
         z = jnp.zeros((), dt)
         state = RansState(t=z, u=u, w=w, F=F, phi=jnp.zeros_like(F), parity=jnp.zeros((), jnp.int32),
                           cg_iterations=jnp.zeros((), jnp.int32), clipped=z, outflow=z,
-                          k=jnp.full_like(F, K0), eps=jnp.full_like(F, EPS0))
+                          k=jnp.full_like(F, K0), eps=jnp.full_like(F, EPS0), body=body_init(Z0, dt),
+                          forces=jnp.zeros(4, dt), phi1=jnp.zeros_like(F))
         return self.with_initial_velocity(state, params)
+
+    def geometry(self, Z):
+        """(V, Ax, Az) at box bottom Z, or (None, None, None) without a box."""
+        if self.box is None:
+            return None, None, None
+        return (self.box.open_volume(Z), *self.box.open_faces(Z))
 
     def with_initial_velocity(self, state, params):
         """A solitary wave starts with the potential flow under its surface (initial.py)."""
@@ -116,14 +141,19 @@ class RansSolver:
         return eqx.tree_at(lambda s: (s.u, s.w, s.phi), state, (u, w, phi))
 
     # -- the step ------------------------------------------------------------------
-    def walls(self, u, w):
-        """Normal velocity 0 on the end wall, the bottom and (closed tank) the far wall.
+    def walls(self, u, w, Ax=None, Az=None, W=0.0):
+        """Normal velocity 0 on the end wall, the bottom and (closed tank) the far wall;
+        faces closed by the box move with it (u = 0, w = W).
 
         With the outlet open, the outlet face velocity is whatever `radiate` set."""
         u = u.at[0].set(0.0)
         if self.plan.outlet == "wall":
             u = u.at[-1].set(0.0)
-        return u, w.at[:, 0].set(0.0)
+        w = w.at[:, 0].set(0.0)
+        if Ax is not None:
+            u = jnp.where(Ax > 0, u, 0.0)
+            w = jnp.where(Az > 0, w, W)
+        return u, w
 
     def radiate(self, s: RansState, params):
         r"""Outlet face velocity from the Sommerfeld condition $u_t + C u_x = 0$ (upwind),
@@ -135,34 +165,95 @@ class RansSolver:
         u_b = s.u[-1] - nu * (s.u[-1] - s.u[-2])
         return s.u.at[-1].set(jnp.where(s.F[-1] > 0, u_b, 0.0))
 
-    def project(self, u, w, F, phi0):
-        u, w = self.walls(u, w)
-        a = fs.poisson_stencil(F, self.dx, self.dz)
-        liq = fs.water_mask(F)
-        rhs = -liq * fs.divergence(u, w, self.dx, self.dz)
+    def project(self, u, w, F, phi0, geometry=(None, None, None), source=None, W=0.0):
+        """u - grad phi with div(A u) = source in the water; (u, w, phi, iterations).
+
+        source: the rate the box takes open volume, -dV/dt (nx, nz) [1/s], or None."""
+        V, Ax, Az = geometry
+        u, w = self.walls(u, w, Ax, Az, W)
+        a = fs.poisson_stencil(F, self.dx, self.dz, V=V, Ax=Ax, Az=Az)
+        rhs = self.rhs(u, w, F, geometry, source)
         phi, info = solve(a, rhs, x0=phi0, tol=self.tol, maxiter=200)
-        gx, gz, kx, kz = fs.pressure_gradient(phi, F, self.dx, self.dz)
+        return (*self.correct(u, w, F, phi, geometry, W), phi, info.iterations.astype(jnp.int32))
+
+    def rhs(self, u, w, F, geometry, source=None):
+        V, Ax, Az = geometry
+        div = fs.divergence(u, w, self.dx, self.dz, Ax, Az)
+        if source is not None:
+            div = div - source
+        return -fs.water_mask(F, V) * div
+
+    def correct(self, u, w, F, phi, geometry, W=0.0):
+        V, Ax, Az = geometry
+        gx, gz, kx, kz = fs.pressure_gradient(phi, F, self.dx, self.dz, V=V, Ax=Ax, Az=Az)
         u = fs.extend(u - gx, kx)
         w = fs.extend(w - gz, kz)
-        u, w = self.walls(u, w)
-        return u, w, phi, info.iterations.astype(jnp.int32)
+        return self.walls(u, w, Ax, Az, W)
+
+    def closing_faces(self, F, V, V_new, Ax, Az):
+        """Close the z-face under an air cell the box is closing in this step (the air
+        gap under a box that reaches the water), so the water under it is pushed aside,
+        not up into a cell that will have no room for it. Returns (V, Ax, Az)."""
+        closing = (fs.water_mask(F, V) < 0.5) & (V_new < V - 1e-9)
+        Az = Az.at[:, :-1].multiply(jnp.where(closing, 0.0, 1.0))
+        return V, Ax, Az
+
+    def coupled_projection(self, s: RansState, u, w, params):
+        """Pressure and box velocity together (module docstring, step 3)."""
+        dt, box = self.plan.dt, self.box
+        Z, W = s.body.z, s.body.w
+        Z_pred = Z + dt * W - 0.5 * G * dt * dt  # where the source goes (refined below)
+        V = box.open_volume(Z)
+        geometry = self.closing_faces(s.F, V, box.open_volume(Z_pred), *box.open_faces(Z))
+        _, Ax, Az = geometry
+        u, w = self.walls(u, w, Ax, Az, W)
+        a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az)
+        water = fs.water_mask(s.F, V)
+        rate = box.volume_rate(Z, Z_pred)  # dV/dZ; the source is -dV/dt = -rate (W + W')/2
+        r0 = self.rhs(u, w, s.F, geometry) - water * rate * 0.5 * W  # A phi = -div(A u*) + source
+        r1 = -water * rate * 0.5
+        phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200)
+        phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200)
+        to_p = RHO_WATER / dt
+        fz0, fx0 = box.forces(to_p * phi0, Z)
+        fz1, fx1 = box.forces(to_p * phi1, Z)
+        _, fx_hydro = still_water_forces(Z, params.depth, box.L, box.H)
+        force = FluidForce(fz0=fz0, fz1=fz1, fx0=fx0, fx1=fx1, fx_hydro=fx_hydro)
+        body, f = body_step(s.body, force, params, self.body_model, dt, s.t + dt)
+        # exact open-volume change of the step
+        V_new = box.open_volume(body.z)
+        source = -(V_new - V) / dt
+        geometry = self.closing_faces(s.F, V, V_new, *box.open_faces(Z))
+        phi_guess = phi0 + body.w * phi1
+        u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=0.5 * (W + body.w))
+        forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
+        its = (i0.iterations + i1.iterations).astype(jnp.int32) + i2
+        return u, w, phi, phi1, its, body, forces, geometry
 
     def step(self, s: RansState, params) -> RansState:
         dt, dx, dz = self.plan.dt, self.dx, self.dz
-        with jax.named_scope("vof"):
-            F, clipped, out = _advect(s, dt, dx, dz)
+        geometry = self.geometry(s.body.z)
         with jax.named_scope("turbulence"):
             k, eps, fx, fz = self.stresses(s)
         with jax.named_scope("momentum"):
-            adv_u, adv_w = advection(s.u, s.w, dx, dz)
-            u = s.u + dt * (-adv_u + fx)
-            w = s.w + dt * (-adv_w + fz - G)
+            u0, w0 = self.walls(s.u, s.w, geometry[1], geometry[2], s.body.w)
+            adv_u, adv_w = advection(u0, w0, dx, dz)
+            u = u0 + dt * (-adv_u + fx)
+            w = w0 + dt * (-adv_w + fz - G)
             if self.plan.outlet == "radiation":
                 u = u.at[-1].set(self.radiate(s, params)[-1])
         with jax.named_scope("pressure"):
-            u, w, phi, its = self.project(u, w, F, s.phi)
+            if self.box is None:
+                u, w, phi, its = self.project(u, w, s.F, s.phi)
+                phi1, body, forces, V_new = s.phi1, s.body, s.forces, None
+            else:
+                u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params)
+                V_new = self.box.open_volume(body.z)
+        with jax.named_scope("vof"):
+            F, clipped, out = _advect(s.F, u, w, s.parity, dt, dx, dz, geometry, V_new)
         return RansState(t=s.t + dt, u=u, w=w, F=F, phi=phi, parity=1 - s.parity, cg_iterations=its,
-                         clipped=s.clipped + clipped * dx * dz, outflow=s.outflow + out * dx * dz, k=k, eps=eps)
+                         clipped=s.clipped + clipped * dx * dz, outflow=s.outflow + out * dx * dz, k=k, eps=eps,
+                         body=body, forces=forces, phi1=phi1)
 
     def stresses(self, s: RansState):
         """(k, eps) advanced one step and the face forces div(sigma) of the viscous and
@@ -175,7 +266,8 @@ class RansSolver:
             return s.k, s.eps, *turb.stress_divergence(2 * NU_WATER * dudx, 2 * NU_WATER * dwdz,
                                                         NU_WATER * shear_c, dx, dz)
         c = self.coefficients
-        r_xx, r_zz, r_xz, nu_t = turb.reynolds_stress(s.k, s.eps, G, c, nu_t_cap=turb.NU_T_MAX_OVER_NU * NU_WATER)
+        nu_t_cap = turb.DIFFUSION_NUMBER * min(dx, dz) ** 2 / self.plan.dt
+        r_xx, r_zz, r_xz, nu_t = turb.reynolds_stress(s.k, s.eps, G, c, nu_t_cap=nu_t_cap)
         nu_t = nu_t * jnp.clip(s.F, 0.0, 1.0)
         k, eps = turb.transport(s.k, s.eps, s.u, s.w, s.F, G, (r_xx, r_zz, r_xz), nu_t, NU_WATER,
                                 self.plan.dt, dx, dz, c)
@@ -190,12 +282,12 @@ class RansSolver:
 
     def observe(self, s: RansState, params) -> Observation:
         eta = eta_at(self.xc, self.surface_height(s.F), self.gauges_x, self.scene.still_water_level)
-        zero = jnp.zeros((), s.F.dtype)
         return Observation(
-            eta=eta, z=zero, w=zero, forces=jnp.zeros(4, s.F.dtype),
+            eta=eta, z=s.body.z, w=s.body.w, forces=s.forces,
             water_volume=jnp.sum(s.F) * self.dx * self.dz,
             diagnostics={"cg_iterations": s.cg_iterations, "cfl": self.cfl(s), "clipped_volume": s.clipped,
-                         "outflow_volume": s.outflow, "max_speed": jnp.max(jnp.abs(s.u))},
+                         "outflow_volume": s.outflow, "max_speed": jnp.max(jnp.abs(s.u)),
+                         "t_stop": s.body.t_stop},
         )  # fmt: skip
 
     def cfl(self, s: RansState):
@@ -206,16 +298,21 @@ class RansSolver:
         return jnp.maximum(cu, cw)
 
     def guards(self, s: RansState, params) -> dict:
-        return {"CFL (per VOF sweep)": (self.cfl(s), 0.5),
-                "CG iterations": (s.cg_iterations.astype(s.F.dtype), 199.0)}
+        g = {"CFL (per VOF sweep)": (self.cfl(s), 0.5),
+             "CG iterations": (s.cg_iterations.astype(s.F.dtype), 3 * 199.0)}
+        if self.box is not None:
+            g["box penetration below the bottom [m]"] = (-s.body.z, 0.5 * self.plan.stop_length)
+        return g
 
     def fields(self, s: RansState) -> dict:
         return {"F": s.F, "p": RHO_WATER * s.phi / self.plan.dt, "k": s.k, "eps": s.eps,
                 "u": 0.5 * (s.u[1:] + s.u[:-1]), "w": 0.5 * (s.w[:, 1:] + s.w[:, :-1])}
 
 
-def _advect(s: RansState, dt, dx, dz):
+def _advect(F, u, w, parity, dt, dx, dz, geometry, V_new):
     """Split PLIC advection, sweep order alternating with the step parity."""
-    return lax.cond(s.parity == 0,
-                    lambda: advect(s.F, s.u, s.w, dt, dx, dz, x_first=True),
-                    lambda: advect(s.F, s.u, s.w, dt, dx, dz, x_first=False))
+    V, Ax, Az = geometry
+    kw = dict(V=V, V_new=V_new, Ax=Ax, Az=Az)
+    return lax.cond(parity == 0,
+                    lambda: advect(F, u, w, dt, dx, dz, x_first=True, **kw),
+                    lambda: advect(F, u, w, dt, dx, dz, x_first=False, **kw))

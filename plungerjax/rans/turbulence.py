@@ -22,6 +22,12 @@ zero-strain limits they are: C_d = (2/3)/(7.4 + S_max), C1 = 1/(185.2 + D_max^2)
 C2 = -1/(58.5 + D_max^2), C3 = 1/(370.4 + D_max^2), S_max = (k/eps) max_i |G_ii|,
 D_max = (k/eps) max_ij |G_ij| (pointwise).
 
+Limiters (documented departures from the plain model, both standard): the production
+is capped at P_k <= 20 eps (Menter 1994), since at the impact of a flat body the strain
+is nearly singular and the k-eps model is known to over-produce there; and nu_t is
+capped so that the explicit diffusion stays stable, nu_t dt / min(dx, dz)^2 <= 0.2.
+The share of cells where either cap binds is a solver diagnostic.
+
 Positivity: the sinks are implicit (k^{n+1} (1 + dt (eps + P^-)/k^n) = k^n + dt (... + P^+)),
 and likewise for eps, with P^+ and P^- the positive and negative parts of the production,
 so k and eps stay positive for any dt the advective CFL allows; floors K_MIN, EPS_MIN
@@ -42,7 +48,8 @@ from .momentum import upwind_derivative
 
 K_MIN = 1e-10  # [m^2 s^-2]
 EPS_MIN = 1e-12  # [m^2 s^-3]
-NU_T_MAX_OVER_NU = 1e5  # realizability cap on the eddy viscosity (guards k/eps -> inf in air)
+PRODUCTION_LIMIT = 20.0  # P_k <= 20 eps (Menter 1994): no runaway at impact / stagnation points
+DIFFUSION_NUMBER = 0.2  # nu_eff dt / h^2 <= 0.2: the explicit diffusion stays stable
 
 
 @dataclass(frozen=True)
@@ -146,6 +153,8 @@ def transport(k, eps, u, w, F, G, r, nu_t, nu, dt, dx, dz, c: Coefficients):
     P = production(r_xx, r_zz, r_xz, k, G)
     dudx, dudz, dwdx, dwdz = G
     P_lin = nu_t * (2 * dudx**2 + 2 * dwdz**2 + (dudz + dwdx) ** 2)  # nu_t (G + G^T) : G
+    P = jnp.minimum(P, PRODUCTION_LIMIT * eps)
+    P_lin = jnp.minimum(P_lin, PRODUCTION_LIMIT * eps)
     Pp, Pm = jnp.maximum(P, 0.0), jnp.maximum(-P, 0.0)
     k_rhs = k + dt * (-adv_k + dif_k + Pp)
     e_rhs = eps + dt * (-adv_e + dif_e + c.C1eps * eps / k * P_lin)

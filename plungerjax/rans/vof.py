@@ -21,6 +21,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 M_EPS = 1e-12  # normals with a zero component: keep the formulas regular
+V_MIN = 1e-9  # open fractions below this are solid
 
 
 def _area(m1, m2, alpha):
@@ -90,45 +91,69 @@ def _water_in_slab(m1, m2, alpha, flip, lo, hi):
     return below(hi) - below(lo)
 
 
-def sweep(F, c_mask, vel, dt, h, dx, dz, axis):
+def _relative(F, V):
+    """Water fraction of the open part of each cell (the box takes the rest)."""
+    return jnp.where(V > V_MIN, jnp.clip(F / jnp.where(V > V_MIN, V, 1.0), 0.0, 1.0), 0.0)
+
+
+def sweep(F, V, c_mask, vel, A, dt, h, dx, dz, axis):
     """One Weymouth-Yue sweep along `axis` (0: x, 1: z) with face velocities `vel`.
 
-    vel has one more entry than F along `axis` (boundary faces included). Water enters
-    through the last face (an open outlet, where vel < 0 there) with the fraction of the
-    last cell (zero-gradient ghost). Returns (F*, flux out through the last face per row,
-    in cell volumes).
+    F is the water volume fraction of the whole cell, V the open (not box) fraction, A
+    the open fraction of each face (all shaped like vel along `axis`). The water fluxed
+    through a face is A times the water in the donor's slab, reconstructed (PLIC) from the
+    donor's relative fraction F / V. Water enters through the last face (an open outlet,
+    where vel < 0 there) with the fraction of the last cell (zero-gradient ghost).
+    Returns (F*, the volume fluxed out through the last face per row, in cell volumes).
     """
     if axis == 1:
-        out, last = sweep(F.T, c_mask.T, vel.T, dt, h, dz, dx, 0)
+        out, last = sweep(F.T, V.T, c_mask.T, vel.T, A.T, dt, h, dz, dx, 0)
         return out.T, last
-    m1, m2, alpha, fx, _ = _plic(F, dx, dz)
+    m1, m2, alpha, fx, _ = _plic(_relative(F, V), dx, dz)
     cfl = vel * dt / h  # (n+1, nz), signed fraction of a cell per step
     c_right = jnp.clip(cfl[1:], 0.0, 1.0)  # outflow through the right face of cell i
     c_left = jnp.clip(-cfl[:-1], 0.0, 1.0)  # outflow through the left face of cell i
-    out_right = _water_in_slab(m1, m2, alpha, fx, 1 - c_right, 1.0)
-    out_left = _water_in_slab(m1, m2, alpha, fx, 0.0, c_left)
+    out_right = A[1:] * _water_in_slab(m1, m2, alpha, fx, 1 - c_right, 1.0)
+    out_left = A[:-1] * _water_in_slab(m1, m2, alpha, fx, 0.0, c_left)
     # flux through each face, positive to +x, in cell-volume units
     flux = jnp.zeros_like(vel)
     flux = flux.at[1:].add(out_right).at[:-1].add(-out_left)
-    inflow = jnp.clip(-cfl[-1], 0.0, 1.0) * F[-1]  # through the last face from the ghost
+    inflow = A[-1] * jnp.clip(-cfl[-1], 0.0, 1.0) * _relative(F, V)[-1]  # from the ghost beyond
     flux = flux.at[-1].add(-inflow)
-    div = cfl[1:] - cfl[:-1]
+    div = A[1:] * cfl[1:] - A[:-1] * cfl[:-1]
     return F - (flux[1:] - flux[:-1]) + c_mask * div, flux[-1]
 
 
-def advect(F, u, w, dt, dx, dz, x_first: bool):
+def open_divergence(u, w, Ax, Az, dt, dx, dz):
+    """sum over faces of A u dt / h: the fraction of each cell the fluid leaves in a step."""
+    return (Ax[1:] * u[1:] - Ax[:-1] * u[:-1]) * dt / dx + (Az[:, 1:] * w[:, 1:] - Az[:, :-1] * w[:, :-1]) * dt / dz
+
+
+def advect(F, u, w, dt, dx, dz, x_first: bool, V=None, V_new=None, Ax=None, Az=None):
     """One step of split PLIC advection: (F, clipped, outflow), the last two summed over
-    the domain in cell volumes (clipped: added by clipping to [0, 1]; outflow: left
-    through the outlet face x = L)."""
-    c_mask = (F > 0.5).astype(F.dtype)
+    the domain in cell volumes (clipped: added by clipping to [0, V_new]; outflow: left
+    through the outlet face x = L).
+
+    With a box, V and V_new are the open fractions before and after the step and Ax, Az
+    the open face fractions; the sweeps add the Weymouth-Yue dilation term (bounded
+    intermediate states), and it is taken back at the end, so the update is exactly the
+    flux form: a full cell the box moves into ends at V_new.
+    """
+    one = jnp.ones_like(F)
+    V = one if V is None else V
+    V_new = V if V_new is None else V_new
+    Ax = jnp.ones_like(u) if Ax is None else Ax
+    Az = jnp.ones_like(w) if Az is None else Az
+    c_mask = (F > 0.5 * V).astype(F.dtype)
     if x_first:
-        F, out = sweep(F, c_mask, u, dt, dx, dx, dz, 0)
-        F, _ = sweep(F, c_mask, w, dt, dz, dx, dz, 1)
+        F1, out = sweep(F, V, c_mask, u, Ax, dt, dx, dx, dz, 0)
+        F1, _ = sweep(F1, V, c_mask, w, Az, dt, dz, dx, dz, 1)
     else:
-        F, _ = sweep(F, c_mask, w, dt, dz, dx, dz, 1)
-        F, out = sweep(F, c_mask, u, dt, dx, dx, dz, 0)
-    clipped = jnp.sum(jnp.clip(F, 0.0, 1.0) - F)
-    return jnp.clip(F, 0.0, 1.0), clipped, jnp.sum(out)
+        F1, _ = sweep(F, V, c_mask, w, Az, dt, dz, dx, dz, 1)
+        F1, out = sweep(F1, V, c_mask, u, Ax, dt, dx, dx, dz, 0)
+    F1 = F1 - c_mask * open_divergence(u, w, Ax, Az, dt, dx, dz)
+    F2 = jnp.clip(F1, 0.0, V_new)
+    return F2, jnp.sum(F2 - F1), jnp.sum(out)
 
 
 def fractions_below(surface, x_edges, z_edges, n_sub: int = 16):

@@ -1,0 +1,89 @@
+r"""The box on the grid: cut-cell geometry and the pressure forces on it.
+
+The box fills 0 <= x <= L, Z <= z <= Z + H. Its footprint on the grid is analytic in Z
+(a FAVOR-like treatment, DESIGN.md choice 1):
+
+- column fraction  a_i = clip((L - x_i^-) / dx, 0, 1)  (static),
+- row fraction     b_j(Z) = |[Z, Z + H] ∩ [z_j^-, z_j^+]| / dz  (piecewise linear in Z),
+- open volume      V_ij = 1 - a_i b_j(Z),
+- open faces       x-faces at x <= L: 1 - b_j; z-faces strictly inside the box's height
+                   (its bottom and top faces included): 1 - a_i; all others 1.
+
+The projection enforces, in every water cell, that the fluid leaves it at the rate the
+box takes its volume: sum_f A_f u_f h_f = -dV/dt (so water volume is conserved exactly
+while the box moves), and the box's faces are free-slip walls.
+
+Forces per unit width (shear neglected as in the paper; PHYSICS.md):
+F_z = sum_i a_i dx (p_bottom,i - p_top,i), with p taken in the cell whose open part
+touches the bottom (top) face, and the front-face force F_x = sum_j b_j dz p_front,j.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+
+
+class BoxGrid:
+    """Static footprint data of a box of length L, height H on an (nx, nz) grid."""
+
+    def __init__(self, length, height, nx, nz, dx, dz, dtype):
+        self.L, self.H, self.dx, self.dz = float(length), float(height), float(dx), float(dz)
+        x_lo = np.arange(nx) * dx
+        self.a = jnp.asarray(np.clip((length - x_lo) / dx, 0.0, 1.0), dtype)  # (nx,)
+        x_faces = np.arange(nx + 1) * dx
+        self.x_face_in = jnp.asarray(x_faces <= length + 1e-9 * dx, dtype)  # (nx+1,)
+        self.z_lo = jnp.asarray(np.arange(nz) * dz, dtype)
+        self.z_faces = jnp.asarray(np.arange(nz + 1) * dz, dtype)
+        self.front = int(np.floor(length / dx + 1e-6))  # first column with water in front
+
+    def rows(self, Z):
+        """b_j(Z): fraction of each row's height inside the box, (nz,)."""
+        lo = jnp.maximum(Z, self.z_lo)
+        hi = jnp.minimum(Z + self.H, self.z_lo + self.dz)
+        return jnp.clip(hi - lo, 0.0, self.dz) / self.dz
+
+    def open_volume(self, Z):
+        return 1.0 - self.a[:, None] * self.rows(Z)[None, :]
+
+    def open_faces(self, Z):
+        """(Ax (nx+1, nz), Az (nx, nz+1)) open fractions of the faces."""
+        b = self.rows(Z)
+        Ax = 1.0 - self.x_face_in[:, None] * b[None, :]
+        tol = 1e-9 * self.dz
+        inside = (self.z_faces >= Z - tol) & (self.z_faces <= Z + self.H + tol)
+        Az = 1.0 - self.a[:, None] * inside.astype(b.dtype)[None, :]
+        return Ax, Az
+
+    def volume_rate(self, Z, Z_end):
+        """dV/dZ (nx, nz): open-fraction change per metre the box rises, as the secant
+        from Z to the (predicted) Z_end, so that a step that crosses a face puts the
+        volume in the cells the box actually enters; the tangent when Z_end ~ Z."""
+        e = 1e-4 * self.dz
+        tangent = (self.open_volume(Z + e) - self.open_volume(Z - e)) / (2 * e)
+        dZ = Z_end - Z
+        safe = jnp.where(jnp.abs(dZ) > e, dZ, e)
+        secant = (self.open_volume(Z_end) - self.open_volume(Z)) / safe
+        return jnp.where(jnp.abs(dZ) > e, secant, tangent)
+
+    def water_at_rest(self, Z, depth):
+        """Water fractions of still water of `depth` outside the box at bottom Z."""
+        full = jnp.clip((depth - self.z_lo) / self.dz, 0.0, 1.0)
+        lo = jnp.maximum(self.z_lo, Z)
+        hi = jnp.minimum(jnp.minimum(self.z_lo + self.dz, Z + self.H), depth)
+        in_box = jnp.clip(hi - lo, 0.0, self.dz) / self.dz
+        return full[None, :] - self.a[:, None] * in_box[None, :]
+
+    def face_rows(self, Z):
+        """One-hot rows (nz,) of the cells whose open parts touch the bottom and top faces."""
+        bottom = ((self.z_lo < Z) & (Z <= self.z_lo + self.dz)).astype(self.a.dtype)
+        top = ((self.z_lo <= Z + self.H) & (Z + self.H < self.z_lo + self.dz)).astype(self.a.dtype)
+        return bottom, top
+
+    def forces(self, p, Z):
+        """(F_z, F_x) [N/m] of the pressure field p (nx, nz) on the box at bottom Z."""
+        bottom, top = self.face_rows(Z)
+        col = self.a * self.dx
+        fz = jnp.sum(col[:, None] * (bottom - top)[None, :] * p)
+        fx = jnp.sum(self.rows(Z) * self.dz * p[self.front])
+        return fz, fx
