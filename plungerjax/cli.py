@@ -13,6 +13,9 @@ from .plan import PRESETS, SOLVERS
 DEFAULT_CASE = "L10H10P3"
 
 
+PAPER_SNAPSHOTS = (0.2, 0.32, 0.4, 0.6, 0.8)  # [s] the times of the paper's field figures
+
+
 def _scene(spec: str, resolution=None, t_end=None):
     from .scene import load
 
@@ -22,6 +25,8 @@ def _scene(spec: str, resolution=None, t_end=None):
         run = dataclasses.replace(run, resolution=resolution)
     if t_end is not None:
         run = dataclasses.replace(run, t_end=t_end)
+    if not run.snapshots:
+        run = dataclasses.replace(run, snapshots=tuple(t for t in PAPER_SNAPSHOTS if t <= run.t_end))
     return scene.replace(run=run)
 
 
@@ -56,7 +61,7 @@ def cmd_show(args) -> int:
 
 def cmd_run(args) -> int:
     from .plan import plan
-    from .plots import plot_result
+    from .plots import plot_result, plot_snapshot
     from .simulate import simulate
 
     scene = _scene(args.case, args.resolution, args.t_end)
@@ -67,8 +72,12 @@ def cmd_run(args) -> int:
     result = simulate(scene, args.solver, plan=p, progress=False if args.quiet else None, out=out,
                       checkpoint_every=args.checkpoint_every, resume=args.resume)
     h5 = out / f"{scene.name}-{args.solver}.h5"
-    png = plot_result(result, out / f"{scene.name}-{args.solver}.png")
-    print(f"wrote {h5}\nwrote {png}")
+    pngs = [plot_result(result, out / f"{scene.name}-{args.solver}.png")]
+    if "F" in result.fields:
+        pngs.append(plot_snapshot(result, out / f"{scene.name}-{args.solver}-snapshot.png", t=0.32))
+    print(f"wrote {h5}")
+    for png in pngs:
+        print(f"wrote {png}")
     return 0
 
 

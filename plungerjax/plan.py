@@ -8,7 +8,10 @@ jit cache key. What varies between members of a sweep or is differentiated lives
 Time step (DESIGN.md, choice 5): one fixed dt per run, from a priori bounds on the
 speeds the scene can produce, checked at run time by the driver's guards:
 
-    u_max  = max( sqrt(2 g (h + max(start, 0))),    free fall of the box to the bottom
+    u_max  = max( 2 sqrt(2 g (h + max(start, 0))),  twice the free fall of the box to the
+                                                    bottom: the splash from the corner of a
+                                                    flat box reaches 3x its impact speed
+                                                    (2.4 m/s measured in Case II, paper grid)
                   2 sqrt(g h_w) )                   dam-break front / long-wave scale,
                                                     h_w the highest water (depth, column)
     grid:  dt <= C_cfl min(dx, dz) / u_max          advective CFL, C_cfl = 0.5
@@ -145,7 +148,7 @@ def speed_bound(scene: Scene) -> float:
         water_top += w.solitary.amplitude
     u = 2.0 * math.sqrt(G * water_top)
     if scene.box is not None:
-        u = max(u, math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
+        u = max(u, 2.0 * math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
     return u
 
 

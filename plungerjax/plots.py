@@ -37,3 +37,42 @@ def plot_result(result, path) -> Path:
         fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     return path
+
+
+def plot_snapshot(result, path, t: float = 0.32) -> Path:
+    """Free surface (F = 1/2), box and pressure at the snapshot nearest t (paper Figs. 2a, 6a, 10a)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .io import atomic_path
+
+    times = np.asarray(result.field_time)
+    k = int(np.argmin(np.abs(times - t)))
+    plan = result.plan
+    F = np.asarray(result.fields["F"][k])
+    p = np.asarray(result.fields["p"][k]) if "p" in result.fields else None
+    x = (np.arange(plan.nx) + 0.5) * plan.dx
+    z = (np.arange(plan.nz) + 0.5) * plan.dz
+    fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+    if p is not None:
+        pm = np.ma.masked_where(F < 0.25, p)
+        im = ax.pcolormesh(x, z, pm.T, shading="auto", cmap="viridis")
+        fig.colorbar(im, ax=ax, label="pressure [Pa]")
+    ax.contour(x, z, F.T, levels=[0.5], colors="k", linewidths=1.2)
+    box = result.scene.box
+    if box is not None:
+        zb = float(np.interp(times[k], np.asarray(result.body.time), np.asarray(result.body.z)))
+        ax.add_patch(matplotlib.patches.Rectangle((0, zb), box.length, box.height, color="0.5", alpha=0.8))
+    ax.set_xlim(0, min(plan.length, 1.0))
+    ax.set_ylim(0, plan.height)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x from the end wall [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return path

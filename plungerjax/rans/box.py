@@ -24,13 +24,22 @@ import jax.numpy as jnp
 import numpy as np
 
 
+SNAP = 1e-6  # fractions within this of 0 or 1 are exactly 0 or 1 (round-off of hi - lo)
+
+
+def snap(f):
+    return jnp.where(f < SNAP, 0.0, jnp.where(f > 1.0 - SNAP, 1.0, f))
+
+
 class BoxGrid:
     """Static footprint data of a box of length L, height H on an (nx, nz) grid."""
 
     def __init__(self, length, height, nx, nz, dx, dz, dtype):
         self.L, self.H, self.dx, self.dz = float(length), float(height), float(dx), float(dz)
         x_lo = np.arange(nx) * dx
-        self.a = jnp.asarray(np.clip((length - x_lo) / dx, 0.0, 1.0), dtype)  # (nx,)
+        a = np.clip((length - x_lo) / dx, 0.0, 1.0)
+        a = np.where(a < SNAP, 0.0, np.where(a > 1 - SNAP, 1.0, a))
+        self.a = jnp.asarray(a, dtype)  # (nx,)
         x_faces = np.arange(nx + 1) * dx
         self.x_face_in = jnp.asarray(x_faces <= length + 1e-9 * dx, dtype)  # (nx+1,)
         self.z_lo = jnp.asarray(np.arange(nz) * dz, dtype)
@@ -41,7 +50,8 @@ class BoxGrid:
         """b_j(Z): fraction of each row's height inside the box, (nz,)."""
         lo = jnp.maximum(Z, self.z_lo)
         hi = jnp.minimum(Z + self.H, self.z_lo + self.dz)
-        return jnp.clip(hi - lo, 0.0, self.dz) / self.dz
+        b = jnp.clip(hi - lo, 0.0, self.dz) / self.dz
+        return snap(b)
 
     def open_volume(self, Z):
         return 1.0 - self.a[:, None] * self.rows(Z)[None, :]
