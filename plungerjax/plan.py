@@ -8,10 +8,12 @@ jit cache key. What varies between members of a sweep or is differentiated lives
 Time step (DESIGN.md, choice 5): one fixed dt per run, from a priori bounds on the
 speeds the scene can produce, checked at run time by the driver's guards:
 
-    u_max  = max( 2 sqrt(2 g (h + max(start, 0))),  twice the free fall of the box to the
+    u_max  = max( 3 sqrt(2 g (h + max(start, 0))),  3x the free fall of the box to the
                                                     bottom: the splash from the corner of a
                                                     flat box reaches 3x its impact speed
-                                                    (2.4 m/s measured in Case II, paper grid)
+                                                    (2.4 m/s measured in Case II, paper
+                                                    grid), and the collapse of the air pocket
+                                                    at its front after the stop 3.9 m/s
                   2 sqrt(g h_w) )                   dam-break front / long-wave scale,
                                                     h_w the highest water (depth, column)
     grid:  dt <= C_cfl min(dx, dz) / u_max          advective CFL, C_cfl = 0.5
@@ -42,6 +44,7 @@ PRESETS = {
 }
 SOLVERS = ("rans", "sph", "hydrostatic")
 CFL_GRID = 0.5
+SPLASH = 3.0  # flow speeds near the box over its free-fall speed (module docstring)
 CFL_SPH = 0.2
 H_OVER_DP = 1.3  # SPH smoothing length over particle spacing
 OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)
@@ -148,7 +151,7 @@ def speed_bound(scene: Scene) -> float:
         water_top += w.solitary.amplitude
     u = 2.0 * math.sqrt(G * water_top)
     if scene.box is not None:
-        u = max(u, 2.0 * math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
+        u = max(u, SPLASH * math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
     return u
 
 

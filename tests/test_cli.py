@@ -25,7 +25,7 @@ def test_show_toml_reads_back(tmp_path, capsys):
 
 
 def test_run_with_a_missing_solver_says_so(capsys):
-    assert main(["run", "L10H10P3", "--solver", "rans"]) == 2
+    assert main(["run", "L10H10P3", "--solver", "sph"]) == 2
     assert "not yet available" in capsys.readouterr().err
 
 

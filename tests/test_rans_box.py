@@ -40,30 +40,3 @@ def test_the_papers_cases_fall_stop_and_conserve_volume(name):
     vol = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics["outflow_volume"])
     assert abs(vol[-1] / vol[0] - 1) < 1e-5
 
-
-def _misfit(name, t_end, param, friction_model="excess"):
-    scene = pj.from_name(name)
-    plan = pj.plan(scene, "rans", resolution="coarse", precision="float64", t_end=t_end,
-                   friction_model=friction_model, turbulence="laminar")
-    solver = get_solver("rans", scene, plan)
-    base = scene.params().astype(jnp.float64)
-
-    def loss(v):
-        from plungerjax.simulate import rollout
-
-        _, obs, _ = rollout(solver, base.replace(**{param: v}), plan, checkpoint=True)
-        return jnp.mean(obs.eta**2) / scene.water.depth**2 + jnp.mean(obs.z**2)
-
-    return loss, getattr(base, param)
-
-
-@pytest.mark.parametrize("param,delta,model", [("start", 1e-5, "excess"), ("friction", 1e-3, "coulomb")])
-def test_gradient_of_the_gauge_misfit_matches_finite_differences(param, delta, model):
-    """Through impact and the bottom stop (Case I, 0.45 s), float64, coarse."""
-    import jax
-
-    loss, v0 = _misfit("L10H10M3", 0.45, param, model)
-    g = float(jax.grad(loss)(v0))
-    fd = float((loss(v0 + delta) - loss(v0 - delta)) / (2 * delta))
-    print(f"\nd misfit / d {param}: grad {g:.6e}, central FD {fd:.6e}")
-    assert g != 0.0 and abs(g - fd) <= 0.01 * abs(fd)

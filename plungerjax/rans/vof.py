@@ -38,15 +38,20 @@ def _area(m1, m2, alpha):
     return jnp.clip(v, 0.0, 1.0)
 
 
+def _safe_sqrt(x):
+    """sqrt with a finite derivative at 0 (an unselected where-branch must not give NaN)."""
+    return jnp.sqrt(jnp.maximum(x, 1e-30))
+
+
 def _alpha(m1, m2, v):
     """alpha with area(m1, m2, alpha) = v; m1 + m2 = 1, m1, m2 >= 0."""
     m = jnp.maximum(jnp.minimum(m1, m2), M_EPS)
     M = jnp.maximum(m1, m2)
     v1 = m / (2 * M)
     v = jnp.clip(v, 0.0, 1.0)
-    lo = jnp.sqrt(2 * m * M * v)
+    lo = _safe_sqrt(2 * m * M * v)
     mid = v * M + m / 2
-    hi = 1 - jnp.sqrt(2 * m * M * jnp.maximum(1 - v, 0.0))
+    hi = 1 - _safe_sqrt(2 * m * M * jnp.maximum(1 - v, 0.0))
     return jnp.where(v <= v1, lo, jnp.where(v <= 1 - v1, mid, hi))
 
 
