@@ -166,7 +166,7 @@ def _domain_height(scene: Scene, flume_height: float) -> float:
     return min(flume_height, top + headroom)
 
 
-def _domain_length(scene: Scene, solver: str, u_max: float) -> float:
+def _domain_length(scene: Scene, solver: str) -> float:
     x_far = max(scene.gauges.x)
     if scene.water.column is not None:
         x_far = max(x_far, scene.water.column.width)
@@ -214,7 +214,7 @@ def plan(
         scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end))
     sp = _spacing(scene, resolution)
     u_max = speed_bound(scene)
-    length = _domain_length(scene, solver, u_max)
+    length = _domain_length(scene, solver)
     height = _domain_height(scene, scene.flume.height)
 
     if solver == "sph":

@@ -14,8 +14,6 @@ def plot_result(result, path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .io import atomic_path
-
     fig, (ax_b, ax_g) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, constrained_layout=True)
     t = np.asarray(result.body.time)
     ax_b.plot(t, 100 * np.asarray(result.body.z), color="k", label="box bottom")
@@ -32,6 +30,15 @@ def plot_result(result, path) -> Path:
     ax_g.set_ylabel(r"$\eta$ above SWL [cm]")
     ax_g.legend(loc="upper right", fontsize=8)
     fig.suptitle(f"{result.scene.name}: {result.solver} solver, {result.plan.resolution} resolution")
+    return _save(fig, path)
+
+
+def _save(fig, path) -> Path:
+    """Write a figure as PNG atomically and close it."""
+    import matplotlib.pyplot as plt
+
+    from .io import atomic_path
+
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
@@ -45,8 +52,6 @@ def plot_snapshot(result, path, t: float = 0.32) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from .io import atomic_path
 
     times = np.asarray(result.field_time)
     k = int(np.argmin(np.abs(times - t)))
@@ -71,8 +76,4 @@ def plot_snapshot(result, path, t: float = 0.32) -> Path:
     ax.set_xlabel("x from the end wall [m]")
     ax.set_ylabel("z [m]")
     ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
-    return path
+    return _save(fig, path)

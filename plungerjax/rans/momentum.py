@@ -68,13 +68,6 @@ def u_at_w_faces(u):
     return 0.5 * (uc[:, 1:] + uc[:, :-1])
 
 
-def laplacian(q, dx, dz):
-    """Free-slip (zero-gradient) Laplacian of a face field, edge-padded."""
-    qp = jnp.pad(q, 1, mode="edge")
-    return ((qp[2:, 1:-1] - 2 * q + qp[:-2, 1:-1]) / dx**2
-            + (qp[1:-1, 2:] - 2 * q + qp[1:-1, :-2]) / dz**2)  # fmt: skip
-
-
 def advection(u, w, dx, dz):
     """(u . grad) u on x-faces and (u . grad) w on z-faces."""
     adv_u = upwind_derivative(u, u, dx, 0) + upwind_derivative(u, w_at_u_faces(w), dz, 1)
