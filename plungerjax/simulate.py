@@ -31,7 +31,6 @@ from jax import lax
 
 from .errors import SimulationDiverged
 from .progress import ProgressBar
-from .solver import Observation
 
 
 def _advance(solver, state, params, n_steps: int):

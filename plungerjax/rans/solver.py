@@ -198,13 +198,15 @@ class RansSolver:
         Az = Az.at[:, :-1].multiply(jnp.where(closing, 0.0, 1.0))
         return V, Ax, Az
 
-    def coupled_projection(self, s: RansState, u, w, params):
-        """Pressure and box velocity together (module docstring, step 3)."""
+    def coupled_projection(self, s: RansState, u, w, params, start_geometry):
+        """Pressure and box velocity together (module docstring, step 3).
+
+        start_geometry: (V, Ax, Az) of the box at the start of the step."""
         dt, box = self.plan.dt, self.box
         Z, W = s.body.z, s.body.w
         Z_pred = Z + dt * W - 0.5 * G * dt * dt  # where the source goes (refined below)
-        V = box.open_volume(Z)
-        geometry = self.closing_faces(s.F, V, box.open_volume(Z_pred), *box.open_faces(Z))
+        V, Ax0, Az0 = start_geometry
+        geometry = self.closing_faces(s.F, V, box.open_volume(Z_pred), Ax0, Az0)
         _, Ax, Az = geometry
         u, w = self.walls(u, w, Ax, Az, W)
         a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az)
@@ -223,7 +225,7 @@ class RansSolver:
         # exact open-volume change of the step
         V_new = box.open_volume(body.z)
         source = -(V_new - V) / dt
-        geometry = self.closing_faces(s.F, V, V_new, *box.open_faces(Z))
+        geometry = self.closing_faces(s.F, V, V_new, Ax0, Az0)
         phi_guess = phi0 + body.w * phi1
         u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=0.5 * (W + body.w))
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
@@ -247,7 +249,7 @@ class RansSolver:
                 u, w, phi, its = self.project(u, w, s.F, s.phi)
                 phi1, body, forces, V_new = s.phi1, s.body, s.forces, None
             else:
-                u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params)
+                u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params, geometry)
                 V_new = self.box.open_volume(body.z)
         with jax.named_scope("vof"):
             F, clipped, out = _advect(s.F, u, w, s.parity, dt, dx, dz, geometry, V_new)
