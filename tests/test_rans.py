@@ -205,3 +205,36 @@ def test_outlet_passes_a_solitary_wave():
     total = np.asarray(open_obs.water_volume) + np.asarray(open_obs.diagnostics["outflow_volume"])
     assert abs(total[-1] / total[0] - 1) < 1e-6
     assert float(open_obs.diagnostics["outflow_volume"][-1]) > 0.9 * 0.03 * 0.1 * 1.37  # the wave's mass left
+
+
+def test_vented_air_is_connected_to_the_atmosphere():
+    """Flood fill: a bubble is enclosed, air reaching the top through a channel is vented,
+    and a closed face (the box) cuts the connection."""
+    from plungerjax.rans.freesurface import vented
+
+    air = np.ones((12, 10), bool)
+    air[:, :5] = False
+    air[3:6, 1:3] = True  # bubble
+    air[8, 2:5] = True  # a channel from the surface down...
+    air[8:11, 1] = True  # ...and along the bottom
+    v = np.asarray(vented(jnp.asarray(air)))
+    assert v[:, 5:].all() and not v[3:6, 1:3].any()
+    assert v[8, 2:5].all() and v[8:11, 1].all()
+    Az = np.ones((12, 11))
+    Az[8, 5] = 0.0  # close the channel's mouth
+    v = np.asarray(vented(jnp.asarray(air), Az=jnp.asarray(Az)))
+    assert not v[8, 2:5].any() and not v[8:11, 1].any()
+
+
+def test_a_trapped_bubble_keeps_its_volume_and_the_water_stays_still():
+    """Air enclosed by water carries the water's pressure (freesurface.py): still water
+    with a bubble stays still. Held at p = 0, the bubble would suck the water in."""
+    scene = tank(0.3, 0.1)
+    solver, plan, params = make(scene, 0.3)
+    state = solver.init(params)
+    i0, j0 = int(0.1 / plan.dx), int(0.04 / plan.dz)
+    F = state.F.at[i0:i0 + 3, j0:j0 + 4].set(0.0)
+    solver.init = lambda p, s=type(state)(**{**state.__dict__, "F": F}): s
+    state, obs, _ = run(solver, params, plan, progress=False)
+    assert float(jnp.max(jnp.abs(state.u))) < 1e-6 and float(jnp.max(jnp.abs(state.w))) < 1e-6
+    assert abs(float(jnp.sum(state.F[i0:i0 + 3, j0:j0 + 4]))) < 1e-9  # the void is still empty

@@ -13,9 +13,10 @@ The projection enforces, in every water cell, that the fluid leaves it at the ra
 box takes its volume: sum_f A_f u_f h_f = -dV/dt (so water volume is conserved exactly
 while the box moves), and the box's faces are free-slip walls.
 
-Forces per unit width (shear neglected as in the paper; PHYSICS.md):
-F_z = sum_i a_i dx (p_bottom,i - p_top,i), with p taken in the cell whose open part
-touches the bottom (top) face, and the front-face force F_x = sum_j b_j dz p_front,j.
+Forces per unit width (shear neglected as in the paper; PHYSICS.md): F_z by virtual
+work from the same dV/dZ as the volume source (`forces`), which is
+sum_i a_i dx (p_bottom,i - p_top,i) with p in the cells the faces cross; the front-face
+force F_x = sum_j b_j dz p_front,j.
 """
 
 from __future__ import annotations
@@ -84,16 +85,25 @@ class BoxGrid:
         in_box = jnp.clip(hi - lo, 0.0, self.dz) / self.dz
         return full[None, :] - self.a[:, None] * in_box[None, :]
 
-    def face_rows(self, Z):
-        """One-hot rows (nz,) of the cells whose open parts touch the bottom and top faces."""
-        bottom = ((self.z_lo < Z) & (Z <= self.z_lo + self.dz)).astype(self.a.dtype)
-        top = ((self.z_lo <= Z + self.H) & (Z + self.H < self.z_lo + self.dz)).astype(self.a.dtype)
-        return bottom, top
+    def forces(self, p, Z, rate):
+        """(F_z, F_x) [N/m] of the pressure field p (nx, nz) on the box at bottom Z.
 
-    def forces(self, p, Z):
-        """(F_z, F_x) [N/m] of the pressure field p (nx, nz) on the box at bottom Z."""
-        bottom, top = self.face_rows(Z)
-        col = self.a * self.dx
-        fz = jnp.sum(col[:, None] * (bottom - top)[None, :] * p)
+        F_z by virtual work, F_z = sum_cells p dV/dZ dx dz, with the same dV/dZ (`rate`,
+        the secant of the step) that puts the box's swept volume into the continuity
+        equation: on the bottom face dV/dZ = a_i / dz in the cell it crosses, so this is
+        sum_i a_i dx (p_bottom,i - p_top,i), and the work the fluid does on the box equals
+        the work of the volume source on the fluid. Taken from the rows of the step's
+        start instead, the first step of contact reads p = 0 in the air cell the bottom
+        leaves while the source already accelerates the water below: the impact impulse
+        (added mass x impact speed) was lost. F_x = sum_j b_j dz p_front,j.
+        """
+        fz = self.dx * self.dz * jnp.sum(rate * p)
         fx = jnp.sum(self.rows(Z) * self.dz * p[self.front])
         return fz, fx
+
+    def face_forces(self, p, rate):
+        """(bottom, top) [N/m]: the upward force on the bottom face and the downward force
+        on the top face, the parts of F_z where dV/dZ > 0 and < 0."""
+        up = self.dx * self.dz * jnp.sum(jnp.maximum(rate, 0.0) * p)
+        down = -self.dx * self.dz * jnp.sum(jnp.minimum(rate, 0.0) * p)
+        return up, down

@@ -13,6 +13,17 @@ Why one-fluid: a real air phase (density ratio 833) costs a second momentum fiel
 velocities that the light phase amplifies, and the waves of this problem do not feel
 the air; the one-fluid form is what the paper's RANS model (Lin & Liu 1998) uses.
 
+Enclosed air. An air region that the water has closed off from the atmosphere (the pocket
+that forms at the front-bottom corner of the box when the jet from under it separates, a
+bubble left by a plunging front) cannot be at p = 0: it has no way to vent, and at these
+pressures (1 kPa against 100 kPa atmospheric) trapped air keeps its volume to 1%. Held at
+p = 0 it would act as a sink with no suction to close it, and its buoyancy-free void lifts
+the water around it. So air cells not connected to the atmosphere through open faces and
+other air cells (`vented`) join the pressure unknowns, with the water's continuity
+constraint: the trapped void keeps its volume and moves with the water, and the pressure
+around it is continuous. Connectivity is recomputed every step (a pocket that reopens
+vents at once).
+
 Velocities on faces that touch no water cell are extended from their neighbours after
 each projection (a few sweeps of neighbour averaging), so the VOF fluxes and the
 momentum advection near the surface see a smooth field.
@@ -21,6 +32,7 @@ momentum advection near the surface see a smooth field.
 from __future__ import annotations
 
 import jax.numpy as jnp
+from jax import lax
 
 from .pressure import Stencil
 
@@ -36,6 +48,57 @@ def water_mask(F, V=None):
     if V is None:
         return (F >= 0.5).astype(F.dtype)
     return ((F >= 0.5 * V) & (V > V_MIN)).astype(F.dtype)
+
+
+def _propagate(seed, link, axis, reverse):
+    """x_j = seed_j | (link_j & x_{j-1}) along `axis` (one directional flood-fill sweep).
+
+    link_j: cell j may be reached from its predecessor along the sweep."""
+    def combine(a, b):
+        (la, xa), (lb, xb) = a, b
+        return la & lb, xb | (lb & xa)
+
+    return lax.associative_scan(combine, (link, seed), reverse=reverse, axis=axis)[1]
+
+
+def vented(air, Ax=None, Az=None, outlet_open: bool = False, max_rounds: int = 64):
+    """Air cells connected to the atmosphere (the open top, and the outlet where it is
+    open) through open faces and other air cells. air: bool (nx, nz)."""
+    nx, nz = air.shape
+    open_x = jnp.ones((nx + 1, nz), bool) if Ax is None else Ax > 0
+    open_z = jnp.ones((nx, nz + 1), bool) if Az is None else Az > 0
+    # link between a cell and its lower-index neighbour along each axis
+    lx = air & jnp.pad(air[:-1], ((1, 0), (0, 0))) & open_x[:-1]
+    lz = air & jnp.pad(air[:, :-1], ((0, 0), (1, 0))) & open_z[:, :-1]
+    # and with its higher-index neighbour (for the reverse sweeps)
+    ux = air & jnp.pad(air[1:], ((0, 1), (0, 0))) & open_x[1:]
+    uz = air & jnp.pad(air[:, 1:], ((0, 0), (0, 1))) & open_z[:, 1:]
+    seed = jnp.zeros_like(air).at[:, -1].set(air[:, -1] & open_z[:, -1])
+    if outlet_open:
+        seed = seed.at[-1].set(seed[-1] | (air[-1] & open_x[-1]))
+
+    def sweeps(x):
+        x = _propagate(x, uz, 1, True)  # down from the top
+        x = _propagate(x, lx, 0, False)
+        x = _propagate(x, ux, 0, True)
+        return _propagate(x, lz, 1, False)
+
+    def not_done(c):
+        x, prev, i = c
+        return jnp.any(x != prev) & (i < max_rounds)
+
+    x = sweeps(seed)
+    x, _, _ = lax.while_loop(not_done, lambda c: (sweeps(c[0]), c[0], c[2] + 1), (x, seed, 0))
+    return x
+
+
+def pressure_cells(F, V=None, Ax=None, Az=None, outlet_open: bool = False):
+    """1 where a cell carries a pressure unknown: water, and air enclosed by water (module
+    docstring). Without connectivity this is `water_mask`."""
+    water = water_mask(F, V) > 0
+    air = ~water if V is None else ~water & (V > V_MIN)
+    enclosed = air & ~vented(lax.stop_gradient(air), Ax, Az, outlet_open)
+    return (water | enclosed).astype(F.dtype)
 
 
 def relative(F, V):
@@ -66,13 +129,14 @@ def face_weights(F, liq):
     return along(0), along(1)
 
 
-def poisson_stencil(F, dx, dz, open_top: bool = True, V=None, Ax=None, Az=None) -> Stencil:
+def poisson_stencil(F, dx, dz, open_top: bool = True, V=None, Ax=None, Az=None, liq=None) -> Stencil:
     """-div(A grad phi) with p = 0 at the interface (GFM), identity rows in air and box.
 
     V: open volume fractions (nx, nz); Ax (nx+1, nz), Az (nx, nz+1): open face fractions
-    (cut cells, box.py); all 1 without a box.
+    (cut cells, box.py); all 1 without a box. liq: the pressure cells (`pressure_cells`;
+    default: the water cells).
     """
-    liq = water_mask(F, V)
+    liq = water_mask(F, V) if liq is None else liq
     (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(relative(F, V), liq)
     if Ax is not None:
         ax, az = Ax[1:-1], Az[:, 1:-1]
@@ -97,13 +161,13 @@ def divergence(u, w, dx, dz, Ax=None, Az=None):
     return (Ax[1:] * u[1:] - Ax[:-1] * u[:-1]) / dx + (Az[:, 1:] * w[:, 1:] - Az[:, :-1] * w[:, :-1]) / dz
 
 
-def pressure_gradient(phi, F, dx, dz, open_top: bool = True, V=None, Ax=None, Az=None):
+def pressure_gradient(phi, F, dx, dz, open_top: bool = True, V=None, Ax=None, Az=None, liq=None):
     """Face gradients of phi (interior faces; 0 on walls), GFM across water-air faces.
 
     Returns (gx (nx+1, nz), gz (nx, nz+1), known_x, known_z): known marks open faces that
     touch a water cell (corrected by the projection).
     """
-    liq = water_mask(F, V)
+    liq = water_mask(F, V) if liq is None else liq
     (bx, gxl, gxh), (bz, gzl, gzh) = face_weights(relative(F, V), liq)
     gx_in = bx * (phi[1:] - phi[:-1]) / dx - gxl * phi[:-1] / dx + gxh * phi[1:] / dx
     gz_in = bz * (phi[:, 1:] - phi[:, :-1]) / dz - gzl * phi[:, :-1] / dz + gzh * phi[:, 1:] / dz

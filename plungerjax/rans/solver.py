@@ -171,21 +171,28 @@ class RansSolver:
         source: the rate the box takes open volume, -dV/dt (nx, nz) [1/s], or None."""
         V, Ax, Az = geometry
         u, w = self.walls(u, w, Ax, Az, W)
-        a = fs.poisson_stencil(F, self.dx, self.dz, V=V, Ax=Ax, Az=Az)
-        rhs = self.rhs(u, w, F, geometry, source)
+        liq = self.pressure_cells(F, geometry)
+        a = fs.poisson_stencil(F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=liq)
+        rhs = self.rhs(u, w, liq, geometry, source)
         phi, info = solve(a, rhs, x0=phi0, tol=self.tol, maxiter=200)
-        return (*self.correct(u, w, F, phi, geometry, W), phi, info.iterations.astype(jnp.int32))
+        return (*self.correct(u, w, F, phi, geometry, W, liq), phi, info.iterations.astype(jnp.int32))
 
-    def rhs(self, u, w, F, geometry, source=None):
+    def pressure_cells(self, F, geometry):
+        """Water and enclosed air (freesurface.py): the cells with a pressure unknown."""
+        V, Ax, Az = geometry
+        return fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == "radiation")
+
+    def rhs(self, u, w, liq, geometry, source=None):
+        """-div(A u*) + source in the pressure cells (Eq. 1 with the box's swept volume)."""
         V, Ax, Az = geometry
         div = fs.divergence(u, w, self.dx, self.dz, Ax, Az)
         if source is not None:
             div = div - source
-        return -fs.water_mask(F, V) * div
+        return -liq * div
 
-    def correct(self, u, w, F, phi, geometry, W=0.0):
+    def correct(self, u, w, F, phi, geometry, W=0.0, liq=None):
         V, Ax, Az = geometry
-        gx, gz, kx, kz = fs.pressure_gradient(phi, F, self.dx, self.dz, V=V, Ax=Ax, Az=Az)
+        gx, gz, kx, kz = fs.pressure_gradient(phi, F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=liq)
         u = fs.extend(u - gx, kx)
         w = fs.extend(w - gz, kz)
         return self.walls(u, w, Ax, Az, W)
@@ -209,16 +216,16 @@ class RansSolver:
         geometry = self.closing_faces(s.F, V, box.open_volume(Z_pred), Ax0, Az0)
         _, Ax, Az = geometry
         u, w = self.walls(u, w, Ax, Az, W)
-        a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az)
-        water = fs.water_mask(s.F, V)
+        water = self.pressure_cells(s.F, geometry)
+        a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=water)
         rate = box.volume_rate(Z, Z_pred)  # dV/dZ; the source is -dV/dt = -rate (W + W')/2
-        r0 = self.rhs(u, w, s.F, geometry) - water * rate * 0.5 * W  # A phi = -div(A u*) + source
+        r0 = self.rhs(u, w, water, geometry) - water * rate * 0.5 * W  # A phi = -div(A u*) + source
         r1 = -water * rate * 0.5
         phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200)
         phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200)
         to_p = RHO_WATER / dt
-        fz0, fx0 = box.forces(to_p * phi0, Z)
-        fz1, fx1 = box.forces(to_p * phi1, Z)
+        fz0, fx0 = box.forces(to_p * phi0, Z, rate)
+        fz1, fx1 = box.forces(to_p * phi1, Z, rate)
         _, fx_hydro = still_water_forces(Z, params.depth, box.L, box.H)
         force = FluidForce(fz0=fz0, fz1=fz1, fx0=fx0, fx1=fx1, fx_hydro=fx_hydro)
         body, f = body_step(s.body, force, params, self.body_model, dt, s.t + dt)
@@ -231,6 +238,20 @@ class RansSolver:
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
         its = (i0.iterations + i1.iterations).astype(jnp.int32) + i2
         return u, w, phi, phi1, its, body, forces, geometry
+
+    def added_mass(self, s: RansState):
+        """The box's added mass per unit width [kg/m] in the state s: the pressure impulse
+        P = rho phi of a unit downward box velocity (the volume source of the projection,
+        water at rest), integrated by `BoxGrid.forces`. A box touching deep still water
+        has rho pi L^2 / 4, half the flat plate's rho pi L^2 / 2 (its mirror image in the
+        end wall is the other half)."""
+        geometry = self.geometry(s.body.z)
+        V, Ax, Az = geometry
+        liq = self.pressure_cells(s.F, geometry)
+        a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=liq)
+        rate = self.box.volume_rate(s.body.z, s.body.z)
+        phi, _ = solve(a, liq * rate, tol=self.tol, maxiter=400)  # W = -1: source = rate
+        return self.box.forces(RHO_WATER * phi, s.body.z, rate)[0]
 
     def step(self, s: RansState, params) -> RansState:
         dt, dx, dz = self.plan.dt, self.dx, self.dz
