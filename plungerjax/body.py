@@ -53,7 +53,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from .scene import G, RHO_WATER
+from .scene import RHO_WATER, G
 
 NEWTON_STEPS = 12
 W_EPS = 0.01  # [m s^-1] velocity scale of the smooth sign of the friction

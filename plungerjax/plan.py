@@ -8,12 +8,12 @@ jit cache key. What varies between members of a sweep or is differentiated lives
 Time step (DESIGN.md, choice 5): one fixed dt per run, from a priori bounds on the
 speeds the scene can produce, checked at run time by the driver's guards:
 
-    u_max  = max( 3 sqrt(2 g (h + max(start, 0))),  3x the free fall of the box to the
-                                                    bottom: the splash from the corner of a
-                                                    flat box reaches 3x its impact speed
-                                                    (2.4 m/s measured in Case II, paper
-                                                    grid), and the collapse of the air pocket
-                                                    at its front after the stop 3.9 m/s
+    u_max  = max( 1.5 sqrt(2 g (h + max(start, 0))),  1.5x the free fall of the box to the
+                                                    bottom: the jet from under the box at
+                                                    the stop reaches 1.9x (3.1 m/s, Case II,
+                                                    paper grid, after the slamming impulse
+                                                    and the enclosed-air fixes), the x-CFL
+                                                    uses dx = 2 dz, so CFL <= 0.33 there
                   2 sqrt(g h_w) )                   dam-break front / long-wave scale,
                                                     h_w the highest water (depth, column)
     grid:  dt <= C_cfl min(dx, dz) / u_max          advective CFL, C_cfl = 0.5
@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass
 
 from .errors import SceneError
-from .scene import G, NU_WATER, Scene
+from .scene import NU_WATER, G, Scene
 
 # Spacings [m]: "paper" is the paper's grid (dx = 5 mm, dz = 2.5 mm) and SPH lattice
 # (dp = 4 mm); "coarse" doubles them, "fine" halves them.
@@ -44,7 +44,7 @@ PRESETS = {
 }
 SOLVERS = ("rans", "sph", "hydrostatic")
 CFL_GRID = 0.5
-SPLASH = 3.0  # flow speeds near the box over its free-fall speed (module docstring)
+SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
 CFL_SPH = 0.2
 H_OVER_DP = 1.3  # SPH smoothing length over particle spacing
 OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)

@@ -4,8 +4,9 @@ import os
 from pathlib import Path
 
 import jax
-import numpy as np
 import pytest
+
+from plungerjax.validation import read_reference_csv
 
 jax.config.update("jax_enable_x64", True)
 
@@ -21,18 +22,8 @@ def shared_data():
 
 
 def read_shared_csv(path):
-    """A ../shared/data CSV: `#` provenance lines, then a header row, then numbers."""
-    lines = [ln for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    names = lines[0].split(",")
-    rows = [ln.split(",") for ln in lines[1:]]
-    cols = {}
-    for i, n in enumerate(names):
-        vals = [r[i] for r in rows]
-        try:
-            cols[n] = np.array([float(v) for v in vals])
-        except ValueError:
-            cols[n] = np.array(vals)
-    return _Table(cols)
+    """A ../shared/data CSV (validation.py's reader) as a table whose masks select rows."""
+    return _Table(read_reference_csv(path))
 
 
 class _Table(dict):

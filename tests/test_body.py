@@ -3,13 +3,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import read_shared_csv
 from jax import lax
 
 import plungerjax as pj
-from plungerjax.body import (BodyModel, FluidForce, body_init, body_step, box_mass, ramp,
-                             still_water_forces)
+from plungerjax.body import BodyModel, FluidForce, body_init, body_step, box_mass, ramp, still_water_forces
 from plungerjax.scene import G
-from conftest import read_shared_csv
 
 MODEL = BodyModel(length=0.10, height=0.10, stop_length=0.0025, friction_model="excess")
 PARAMS = pj.from_name("L10H10P3").params()

@@ -5,7 +5,7 @@ import pytest
 import plungerjax as pj
 from plungerjax.errors import SceneError
 from plungerjax.plan import CFL_GRID, CFL_SPH, Plan, speed_bound
-from plungerjax.scene import G, TABLE1
+from plungerjax.scene import TABLE1, G
 
 
 def test_paper_preset_is_the_papers_grid():
@@ -40,7 +40,7 @@ def test_presets_scale_the_spacing():
 
 def test_speed_bound_is_free_fall_or_long_wave():
     s = pj.from_name("L10H23P3")
-    assert speed_bound(s) == pytest.approx(max(3 * math.sqrt(2 * G * 0.26), 2 * math.sqrt(G * 0.23)))
+    assert speed_bound(s) == pytest.approx(max(1.5 * math.sqrt(2 * G * 0.26), 2 * math.sqrt(G * 0.23)))
 
 
 def test_plan_is_static_printable_and_round_trips():

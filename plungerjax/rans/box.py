@@ -24,7 +24,6 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-
 SNAP = 1e-6  # fractions within this of 0 or 1 are exactly 0 or 1 (round-off of hi - lo)
 
 

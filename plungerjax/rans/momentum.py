@@ -36,7 +36,8 @@ def _limited_slopes(q, axis):
     fwd = jnp.take(qp, jnp.arange(2, n + 2), axis) - q
     bwd = q - jnp.take(qp, jnp.arange(0, n), axis)
     # van Leer in slope form: harmonic mean where the differences agree in sign
-    return jnp.where(fwd * bwd > 0, 2 * fwd * bwd / (fwd + bwd + jnp.where(fwd + bwd == 0, 1.0, 0.0)), 0.0)
+    agree = fwd * bwd > 0
+    return jnp.where(agree, 2 * fwd * bwd / jnp.where(agree, fwd + bwd, 1.0), 0.0)  # safe in grad too
 
 
 def upwind_derivative(q, a, h, axis):

@@ -188,10 +188,22 @@ def pcg(matvec, b, precond, x0, tol, maxiter):
     return x, SolveInfo(iterations=k, residual=jnp.sqrt(dot(r, r)) / bnorm)
 
 
+WARM_START_GAIN_MAX = 1e3  # caps how much a warm start loosens the tangent solves
+
+
 @partial(jax.jit, static_argnames=("tol", "maxiter", "preconditioner"))
 def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, preconditioner: str = "multigrid"):
-    """p with A p = f; (p, SolveInfo). Differentiable in f and in a's coefficients."""
-    x0 = jnp.zeros_like(f) if x0 is None else lax.stop_gradient(x0)
+    """p with A p = f to |f - A p| <= tol |f|; (p, SolveInfo). Differentiable in f and
+    in a's coefficients (implicit: the tangent and adjoint are linear solves too).
+
+    A warm start x0 enters as p = x0 + d, A d = f - A x0, with every CG run (primal,
+    tangent, adjoint) starting from zero: the tangent solves, started from the primal's
+    x0, stopped at a relative residual of the wrong system, and the velocity tangent was
+    not divergence-free (a 1e-5 drift of the water-volume tangent in 0.3 s). The residual
+    criterion is relative to each solve's own right-hand side, loosened by the warm
+    start's gain |f| / |f - A x0| (at most WARM_START_GAIN_MAX), which keeps the primal
+    criterion |f - A p| <= tol |f|.
+    """
     if preconditioner == "multigrid":
         hier = lax.stop_gradient(build_hierarchy(a))
         precond = partial(v_cycle, hier)
@@ -202,8 +214,20 @@ def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, precond
         precond = lambda r: r  # noqa: E731
     else:
         raise ValueError(f"preconditioner = {preconditioner!r}: allowed multigrid, jacobi, none")
+    if x0 is None:
+        x0, b, gain = jnp.zeros_like(f), f, 1.0
+    else:
+        x0 = lax.stop_gradient(x0)
+        b = f - a.apply(x0)
+        gain = lax.stop_gradient(jnp.clip(_norm(f) / jnp.maximum(_norm(b), 1e-300), 1.0, WARM_START_GAIN_MAX))
+    rtol = tol * gain
 
     def _solve(matvec, rhs):
-        return pcg(matvec, rhs, precond, x0, tol, maxiter)
+        return pcg(matvec, rhs, precond, jnp.zeros_like(rhs), rtol, maxiter)
 
-    return lax.custom_linear_solve(a.apply, f, _solve, symmetric=True, has_aux=True)
+    d, info = lax.custom_linear_solve(a.apply, b, _solve, symmetric=True, has_aux=True)
+    return x0 + d, info
+
+
+def _norm(x):
+    return jnp.sqrt(jnp.sum(x * x))

@@ -27,20 +27,20 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
+from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
 from ..errors import SceneError
 from ..gauges import eta_at
-from ..scene import G, NU_WATER, RHO_WATER
+from ..scene import NU_WATER, RHO_WATER, G
 from ..solver import Observation
+from ..waves import solitary_celerity, solitary_surface
 from . import freesurface as fs
 from . import turbulence as turb
-from .momentum import advection
-from .turbulence import Coefficients
-from .pressure import solve
-from .initial import solitary_velocity
 from .box import BoxGrid
+from .initial import solitary_velocity
+from .momentum import advection
+from .pressure import solve
+from .turbulence import Coefficients
 from .vof import advect, fractions_below
-from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
-from ..waves import solitary_celerity, solitary_surface
 
 
 class RansState(eqx.Module):

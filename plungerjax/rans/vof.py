@@ -19,9 +19,13 @@ are clipped, and the clipped volume is reported apart.
 from __future__ import annotations
 
 import jax.numpy as jnp
+from jax import lax
 
 M_EPS = 1e-12  # normals with a zero component: keep the formulas regular
 V_MIN = 1e-9  # open fractions below this are solid
+NORMAL_MIN = 1e-6  # |grad F| in cell units below which the normal is not differentiated
+F_MIXED = 1e-9  # cells with F within this of 0 or 1 count as full or empty for the normal
+SLAB_MIN = 1e-9  # slabs thinner than this (cell units) carry no water
 
 
 def _area(m1, m2, alpha):
@@ -75,6 +79,12 @@ def _plic(F, dx, dz):
     """(|m1|, |m2|, alpha, flip_x, flip_z) of each cell's interface in unit coordinates."""
     n1, n2 = youngs_normal(F, dx, dz)
     a1, a2 = jnp.abs(n1), jnp.abs(n2)
+    # In full and empty cells the fluxes do not depend on the normal, and where F varies
+    # by round-off its direction is noise with a derivative ~ 1 / |n| (1e13 and more):
+    # differentiate the normal only in mixed cells with a resolved gradient.
+    resolved = ((a1 + a2) > NORMAL_MIN) & (F > F_MIXED) & (F < 1.0 - F_MIXED)
+    a1 = jnp.where(resolved, a1, lax.stop_gradient(a1))
+    a2 = jnp.where(resolved, a2, lax.stop_gradient(a2))
     flat = (a1 + a2) < 1e-14
     a2 = jnp.where(flat, 1.0, a2)  # no gradient: treat as a horizontal interface
     s = a1 + a2
@@ -90,8 +100,10 @@ def _water_in_slab(m1, m2, alpha, flip, lo, hi):
     lo, hi = jnp.where(flip, 1 - hi, lo), jnp.where(flip, 1 - lo, hi)
 
     def below(s):  # water area in [0, s] x [0, 1]
-        s_safe = jnp.maximum(s, 1e-300)
-        return jnp.where(s > 0, s * _area(m1 * s_safe, m2, alpha), 0.0)
+        # the floor keeps alpha / (m1 s + m2) finite where m2 = 0 (a vertical interface):
+        # its derivative, unselected by the where, would be inf, and 0 * inf = NaN in grad
+        s_safe = jnp.maximum(s, SLAB_MIN)
+        return jnp.where(s > SLAB_MIN, s * _area(m1 * s_safe, m2, alpha), 0.0)
 
     return below(hi) - below(lo)
 

@@ -1,0 +1,53 @@
+"""Shared by the benchmark scripts: timing (median of repeats, compile apart), the
+machine's description, and atomic JSON output in benchmarks/results/."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import jax
+
+from plungerjax.io import atomic_path
+
+RESULTS = Path(__file__).resolve().parent / "results"
+SHARED_DATA = Path(os.environ.get("PLUNGERJAX_SHARED_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
+
+
+def machine() -> dict:
+    dev = jax.devices()[0]
+    return {"jax": jax.__version__, "backend": jax.default_backend(), "device": str(dev.device_kind),
+            "cpu_count": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
+            "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+
+
+def block(tree):
+    return jax.tree_util.tree_map(lambda x: x.block_until_ready() if hasattr(x, "block_until_ready") else x, tree)
+
+
+def compile_and_time(fn, *args, repeats: int = 3) -> dict:
+    """Compile `fn` (jitted) for args apart, then time `repeats` calls: median and all."""
+    t0 = time.perf_counter()
+    compiled = fn.lower(*args).compile()
+    compile_s = time.perf_counter() - t0
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = block(compiled(*args))
+        times.append(time.perf_counter() - t0)
+    return {"compile_s": compile_s, "median_s": statistics.median(times), "runs_s": times}, out
+
+
+def write(name: str, data: dict) -> Path:
+    """Write benchmarks/results/<name>.json atomically (with the machine's description)."""
+    path = RESULTS / f"{name}.json"
+    data = {"benchmark": name, "machine": machine(), **data}
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    print(f"wrote {path}")
+    return path

@@ -1,0 +1,114 @@
+"""Speed of the grid solver on Case II (L10H10P3) at the paper preset (280 x 160 cells
+before cropping), float32 and float64 (issues: grid solver item 6, box item 6).
+
+Reports, per precision: compile time apart; wall seconds per simulated second (median of
+repeats of a fixed window of steps, started from the state at t = 0.2 s, box falling);
+CG iterations per step (three solves: phi0, phi1 and the exact-volume solve); and the
+split of a step among turbulence, momentum advection, the pressure solve (with the box
+coupling) and VOF, each part jitted alone on the same state (median of repeats). Ratios:
+float64 over float32 (same process).
+
+    python benchmarks/grid_speed.py [--window 0.05] [--repeats 3]   # -> results/grid_speed.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+from _common import block, compile_and_time, write  # noqa: E402
+from jax import lax  # noqa: E402
+
+import plungerjax as pj  # noqa: E402
+from plungerjax.rans.momentum import advection  # noqa: E402
+from plungerjax.rans.solver import _advect  # noqa: E402
+from plungerjax.simulate import run  # noqa: E402
+from plungerjax.solver import get_solver  # noqa: E402
+
+
+def median_call(fn, *args, repeats=7):
+    block(fn(*args))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        block(fn(*args))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def stage_split(solver, s, params):
+    """Seconds per call of each part of the step, jitted alone on state s."""
+    geom = solver.geometry(s.body.z)
+    k, eps, fx, fz = jax.jit(solver.stresses)(s)
+    u0, w0 = solver.walls(s.u, s.w, geom[1], geom[2], s.body.w)
+    dt = solver.plan.dt
+    adv_u, adv_w = advection(u0, w0, solver.dx, solver.dz)
+    u = u0 + dt * (-adv_u + fx)
+    w = w0 + dt * (-adv_w + fz - pj.scene.G)
+    proj = jax.jit(lambda s, u, w: solver.coupled_projection(s, u, w, params, geom))
+    u1, w1, *_, geom1 = proj(s, u, w)
+    V_new = solver.box.open_volume(s.body.z)
+    parts = {
+        "turbulence": median_call(jax.jit(solver.stresses), s),
+        "momentum_advection": median_call(jax.jit(lambda u, w: advection(u, w, solver.dx, solver.dz)), u0, w0),
+        "pressure_and_box": median_call(proj, s, u, w),
+        "vof": median_call(jax.jit(lambda F, u, w: _advect(F, u, w, s.parity, dt, solver.dx, solver.dz, geom1,
+                                                           V_new)), s.F, u1, w1),
+        "whole_step": median_call(jax.jit(lambda s: solver.step(s, params)), s),
+    }
+    parts["parts_sum"] = sum(v for k, v in parts.items() if k != "whole_step")
+    return parts
+
+
+def one_precision(precision, window, repeats):
+    scene = pj.from_name("L10H10P3")
+    plan = pj.plan(scene, "rans", resolution="paper", precision=precision, t_end=0.2)
+    solver = get_solver("rans", scene, plan)
+    params = scene.params().astype(plan.dtype)
+    t0 = time.perf_counter()
+    state, _, _ = run(solver, params, plan, progress=False)  # to t = 0.2 s (includes its compile)
+    warmup_s = time.perf_counter() - t0
+    n = int(round(window / plan.dt))
+
+    @jax.jit
+    def advance(s, p):
+        def body(c, _):
+            c = solver.step(c, p)
+            return c, c.cg_iterations
+        return lax.scan(body, s, None, length=n)
+
+    timing, (_, its) = compile_and_time(advance, state, params, repeats=repeats)
+    its = jnp.asarray(its)
+    return {
+        "grid": [plan.nx, plan.nz], "dt": plan.dt, "steps_in_window": n, "window_s": n * plan.dt,
+        "compile_s": timing["compile_s"], "window_wall_s": timing["runs_s"],
+        "wall_s_per_simulated_s": timing["median_s"] / (n * plan.dt),
+        "wall_s_per_step": timing["median_s"] / n,
+        "cg_iterations_per_step": {"mean": float(its.mean()), "max": int(its.max())},
+        "warmup_run_to_0.2s_wall_s": warmup_s,
+        "stage_split_s": stage_split(solver, state, params),
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--window", type=float, default=0.05, help="simulated seconds timed per repeat")
+    ap.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args()
+    out = {"case": "L10H10P3", "resolution": "paper", "precisions": {}}
+    for p in ("float32", "float64"):
+        out["precisions"][p] = one_precision(p, a.window, a.repeats)
+        print(p, out["precisions"][p], flush=True)
+    f32, f64 = out["precisions"]["float32"], out["precisions"]["float64"]
+    out["ratio_float64_over_float32"] = f64["wall_s_per_simulated_s"] / f32["wall_s_per_simulated_s"]
+    write("grid_speed", out)
+
+
+if __name__ == "__main__":
+    main()

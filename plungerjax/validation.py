@@ -1,0 +1,283 @@
+"""Validation cases of the grid solver: each runs a scene and returns its numbers.
+
+One home for the checks of the grid-solver issue, so that `tests/` runs them at the
+coarse preset and asserts, and `benchmarks/grid_validation.py` runs the same code at the
+paper preset and records the numbers as JSON. Every function takes the resolution (a
+preset name or a (dx, dz) pair) and returns a dict of plain floats.
+
+Reference data (../shared/data, read through `reference`): Martin & Moyce (1952) dam
+break fronts and residual heights; exact solitary-wave celerities (Tanaka's method).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+
+from .plan import plan as make_plan
+from .rans.vof import fractions_below
+from .scene import Column, Flume, G, Gauges, Scene, Solitary, Water
+from .simulate import run
+from .solver import get_solver
+
+
+def read_reference_csv(path) -> dict:
+    """A ../shared/data CSV: `#` provenance lines, a header row, then numbers."""
+    lines = [ln for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    names = lines[0].split(",")
+    rows = [ln.split(",") for ln in lines[1:]]
+    out = {}
+    for i, n in enumerate(names):
+        vals = [r[i] for r in rows]
+        try:
+            out[n] = np.array([float(v) for v in vals])
+        except ValueError:
+            out[n] = np.array(vals)
+    return out
+
+
+# -- scenes -----------------------------------------------------------------------------
+def tank(length, depth, height=0.2, gauges=(0.05,), column=None, solitary=None, name="tank") -> Scene:
+    water = Water(depth=0.0, column=column) if column else Water(depth=depth, solitary=solitary)
+    return Scene(name=name, flume=Flume(length=length, height=height), water=water, box=None,
+                 gauges=Gauges(x=gauges))
+
+
+def with_resolution(scene: Scene, resolution):
+    """(scene, preset name) for a preset, or the scene with explicit (dx, dz) spacings."""
+    if isinstance(resolution, str):
+        return scene, resolution
+    dx, dz = resolution
+    run_settings = dataclasses.replace(scene.run, resolution="custom", dx=dx, dz=dz)
+    return scene.replace(run=run_settings), "custom"
+
+
+def setup(scene, t_end, resolution="coarse", precision="float64", snapshots=(), **switches):
+    """(solver, plan, params) of a laminar grid run (turbulence off unless asked)."""
+    switches = {"turbulence": "laminar", **switches}
+    scene, res = with_resolution(scene, resolution)
+    plan = make_plan(scene, "rans", resolution=res, precision=precision, t_end=t_end, **switches)
+    plan = plan.replace(snapshot_outputs=tuple(snapshots))
+    params = scene.params().astype(plan.dtype)
+    return get_solver("rans", scene, plan), plan, params
+
+
+def start_from(solver, state):
+    """Make the solver start from `state` (a displaced surface, a bubble)."""
+    solver.init = lambda p, s=state: s
+    return solver
+
+
+def with_surface(solver, state, surface):
+    F = fractions_below(surface, solver.x_edges, solver.z_edges, n_sub=32).astype(state.F.dtype)
+    return type(state)(**{**state.__dict__, "F": F})
+
+
+# -- measures ---------------------------------------------------------------------------
+def sharpness(F, dx, dz) -> float:
+    """Fraction of mixed cells (0 < F < 1) within 1.5 cells of the F = 1/2 contour."""
+    pts = []
+    for axis in (0, 1):
+        a = np.take(F, np.arange(F.shape[axis] - 1), axis)
+        b = np.take(F, np.arange(1, F.shape[axis]), axis)
+        i, j = np.nonzero((a - 0.5) * (b - 0.5) < 0)
+        frac = (0.5 - a[i, j]) / (b[i, j] - a[i, j])
+        x = (i + 0.5 + (frac if axis == 0 else 0)) * dx
+        z = (j + 0.5 + (frac if axis == 1 else 0)) * dz
+        pts.append(np.column_stack([x, z]))
+    pts = np.concatenate(pts)
+    mi, mj = np.nonzero((F > 1e-6) & (F < 1 - 1e-6))
+    cells = np.column_stack([(mi + 0.5) * dx, (mj + 0.5) * dz])
+    d = np.sqrt((((cells[:, None, :] - pts[None, :, :]) / np.array([dx, dz])) ** 2).sum(-1)).min(1)
+    return float(np.mean(d <= 1.5))
+
+
+def connected_volume_fraction(F, threshold=1e-6) -> float:
+    """Share of the water volume in cells connected (4-neighbours) to the largest body."""
+    wet = F > threshold
+    label = -np.ones(F.shape, int)
+    sizes = []
+    for start in zip(*np.nonzero(wet)):
+        if label[start] >= 0:
+            continue
+        stack, lab, vol = [start], len(sizes), 0.0
+        label[start] = lab
+        while stack:
+            i, j = stack.pop()
+            vol += F[i, j]
+            for a, b in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+                if 0 <= a < F.shape[0] and 0 <= b < F.shape[1] and wet[a, b] and label[a, b] < 0:
+                    label[a, b] = lab
+                    stack.append((a, b))
+        sizes.append(vol)
+    return max(sizes) / sum(sizes)
+
+
+def centroid_track(solver, plan, snaps, depth, level=0.5):
+    """Position of the wave: the centroid of the elevation above `level` x its maximum
+    (a robust tracker for flat crests, where the argmax wanders over the plateau)."""
+    xs = []
+    for k in sorted(snaps):
+        H = np.asarray(snaps[k]["F"]).sum(1) * plan.dz - depth
+        w = np.clip(H - level * H.max(), 0.0, None)
+        xs.append(float(np.sum(np.asarray(solver.xc) * w) / np.sum(w)))
+    return np.array(xs)
+
+
+def crest_track(solver, plan, snaps, depth):
+    """Crest position and height from the column heights (parabola through the top 3)."""
+    xs, hs = [], []
+    for k in sorted(snaps):
+        H = np.asarray(snaps[k]["F"]).sum(1) * plan.dz - depth
+        i = int(np.argmax(H))
+        y0, y1, y2 = H[i - 1], H[i], H[i + 1]
+        d = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
+        xs.append(float(solver.xc[i]) + d * plan.dx)
+        hs.append(y1 - 0.25 * (y0 - y2) * d)
+    return np.array(sorted(snaps)) * plan.output_dt, np.array(xs), np.array(hs)
+
+
+# -- the cases --------------------------------------------------------------------------
+def still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0.1037) -> dict:
+    """Still water (surface inside a cell): max |u|, max |eta| after t_end, and the
+    hydrostatic pressure's largest relative error in the column below 0.9 h."""
+    solver, plan, params = setup(tank(0.5, depth), t_end, resolution, precision)
+    plan = plan.replace(snapshot_outputs=(plan.n_outputs,))
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    p = np.asarray(snaps[plan.n_outputs]["p"])[:, : int(0.9 * depth / plan.dz)]
+    z = (np.arange(p.shape[1]) + 0.5) * plan.dz
+    exact = 1000 * G * (depth - z)
+    return {"max_speed": float(max(jnp.max(jnp.abs(state.u)), jnp.max(jnp.abs(state.w)))),
+            "max_eta": float(np.max(np.abs(obs.eta))),
+            "hydrostatic_error": float(np.max(np.abs(p / exact[None, :] - 1)))}
+
+
+def _sloshing(amplitude, t_end, resolution, precision="float64", length=0.4, depth=0.1, snapshots=()):
+    solver, plan, params = setup(tank(length, depth), t_end, resolution, precision, snapshots)
+    k = np.pi / length
+    state = with_surface(solver, solver.init(params), lambda x: depth + amplitude * jnp.cos(k * x))
+    return start_from(solver, state), plan, params, k
+
+
+def standing_wave(resolution="coarse", amplitude=0.002, t_end=2.0) -> dict:
+    """First mode of a closed tank: omega over sqrt(g k tanh(k h)), from zero crossings."""
+    solver, plan, params, k = _sloshing(amplitude, t_end, resolution)
+    _, obs, _ = run(solver, params, plan, progress=False)
+    eta = np.asarray(obs.eta[:, 0])
+    t = np.arange(eta.size) * plan.output_dt
+    s = np.sign(eta)
+    i = np.flatnonzero(s[1:] != s[:-1])
+    crossings = t[i] - eta[i] * (t[i + 1] - t[i]) / (eta[i + 1] - eta[i])
+    omega = 2 * np.pi / (2 * np.mean(np.diff(crossings)))
+    return {"omega_ratio": float(omega / np.sqrt(G * k * np.tanh(k * 0.1))), "crossings": int(len(crossings))}
+
+
+def sloshing(resolution="coarse", amplitude=0.02, t_end=2.0) -> dict:
+    """Large sloshing: relative volume change (clipping apart) and VOF sharpness."""
+    solver, plan, params, _ = _sloshing(amplitude, t_end, resolution, snapshots=(int(t_end * 100),))
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    vol = np.asarray(obs.water_volume)
+    return {"volume_change": float(vol[-1] / vol[0] - 1), "clipped": float(abs(state.clipped) / vol[0]),
+            "sharpness": sharpness(np.asarray(snaps[max(snaps)]["F"]), plan.dx, plan.dz)}
+
+
+def dam_break(n2, data_dir, resolution="coarse", a=0.1) -> dict:
+    """Martin & Moyce (1952): front Z(T) RMS relative error over 0.84 <= T <= 3.33 with
+    the best gate-release shift |dT| <= 0.3; residual height H(tau) max error (tau <= 2.5);
+    water connected to the main body; volume change."""
+    n = np.sqrt(n2)
+    scene = tank(0.6, 0.0, height=0.4, gauges=(0.55,), column=Column(a, n2 * a))
+    t_end = 3.4 / n / np.sqrt(G / a)
+    solver, plan, params = setup(scene, t_end, resolution, chunk_outputs=100)
+    plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    times = np.array(sorted(snaps)) * plan.output_dt
+    F = np.stack([np.asarray(snaps[k]["F"]) for k in sorted(snaps)])
+    H = F.sum(2) * plan.dz
+    front = np.array([(np.flatnonzero(h >= 0.5 * plan.dz).max() + 1) * plan.dx for h in H]) / a
+    T = n * times * np.sqrt(G / a)
+    ref = read_reference_csv(Path(data_dir) / f"dambreak_martin_moyce1952_n2-{n2}_front.csv")
+    m = (ref["T"] >= 0.84) & (ref["T"] <= 3.33)
+    shifts = np.linspace(-0.3, 0.3, 61)
+    rms = [np.sqrt(np.mean(((np.interp(ref["T"][m] - dT, T, front) - ref["Z"][m]) / ref["Z"][m]) ** 2))
+           for dT in shifts]
+    best = int(np.argmin(rms))
+    refh = read_reference_csv(Path(data_dir) / f"dambreak_martin_moyce1952_n2-{n2}_height.csv")
+    mh = refh["tau"] <= 2.5
+    Hw = H[:, 0] / (n2 * a)
+    vol = np.asarray(obs.water_volume)
+    return {"front_rms": float(rms[best]), "shift_dT": float(shifts[best]),
+            "height_max_error": float(np.max(np.abs(np.interp(refh["tau"][mh], times * np.sqrt(G / a), Hw)
+                                                    - refh["H"][mh]))),
+            "connected_fraction": connected_volume_fraction(F[-1]), "volume_change": float(vol[-1] / vol[0] - 1)}
+
+
+def solitary_run(eps, flume, gauges, t_end, resolution="coarse", precision="float64", depth=0.1, crest=0.7,
+                 every=2):
+    scene = tank(flume, depth, height=0.3, gauges=gauges, solitary=Solitary(eps * depth, crest), name="solitary")
+    solver, plan, params = setup(scene, t_end, resolution, precision, chunk_outputs=20)
+    plan = plan.replace(snapshot_outputs=tuple(range(0, plan.n_outputs + 1, every)))
+    solver = get_solver("rans", solver.scene, plan)
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    return solver, plan, obs, snaps
+
+
+def exact_celerity(eps, data_dir, depth=0.1):
+    t = read_reference_csv(Path(data_dir) / "solitary_wave_celerity_exact_vs_theories.csv")
+    return float(t["Fr_exact"][np.isclose(t["A_over_h"], eps)][0]) * np.sqrt(G * depth)
+
+
+def solitary(eps, data_dir, resolution="coarse", depths=10.0, precision="float64") -> dict:
+    """A solitary wave of A/h = eps in a flat channel (Grimshaw start, potential flow
+    under it) travelling `depths` depths: celerity over the exact value - 1 (a line fit of
+    the path of the wave's upper-half centroid after 0.15 s), crest height at the end over the start, the loss per
+    10 depths, and the volume change (domain + outflow)."""
+    c_exact = exact_celerity(eps, data_dir)
+    depth = 0.1
+    travel = depths * depth
+    solver, plan, obs, snaps = solitary_run(eps, 1.6 + travel, (1.0 + travel,), travel / c_exact + 0.1,
+                                            resolution, precision)
+    time, x, a = crest_track(solver, plan, snaps, depth)
+    m = time > 0.15
+    c = np.polyfit(time[m], centroid_track(solver, plan, snaps, depth)[m], 1)[0]
+    travelled = (x[-1] - x[0]) / depth
+    total = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics["outflow_volume"])
+    crest = a[-1] / a[0]
+    return {"celerity_error": float(c / c_exact - 1), "crest_ratio": float(crest),
+            "amplitude_loss_per_10_depths": float((1 - crest) * 10 / travelled), "travelled_depths": float(travelled),
+            "crest_error": float(a[-1] / (eps * depth) - 1),
+            "volume_change": float(total[-1] / total[0] - 1)}
+
+
+def outlet_reflection(resolution="coarse", eps=0.3) -> dict:
+    """Reflection from the radiation outlet, as a fraction of A: the gauge record of a
+    cropped domain with the outlet minus that of a long closed tank (same wave, same grid)."""
+    A = eps * 0.1
+    open_solver, open_plan, open_obs, _ = solitary_run(eps, 12.0, (1.0,), 2.0, resolution, crest=0.6, every=1000)
+    _, _, long_obs, _ = solitary_run(eps, 4.0, (1.0, 3.9), 2.0, resolution, crest=0.6, every=1000)
+    diff = np.abs(np.asarray(open_obs.eta[:, 0]) - np.asarray(long_obs.eta[:, 0]))
+    total = np.asarray(open_obs.water_volume) + np.asarray(open_obs.diagnostics["outflow_volume"])
+    return {"reflection": float(diff.max() / A), "outlet": open_plan.outlet, "domain_length": open_plan.length,
+            "volume_change": float(total[-1] / total[0] - 1),
+            "outflow_volume": float(open_obs.diagnostics["outflow_volume"][-1])}
+
+
+def observed_order(spacings, errors) -> list:
+    """Observed orders log(e_i / e_{i+1}) / log(h_i / h_{i+1}) between successive grids."""
+    e, h = np.abs(np.asarray(errors, float)), np.asarray(spacings, float)
+    return [float(np.log(e[i] / e[i + 1]) / np.log(h[i] / h[i + 1])) for i in range(len(e) - 1)]
+
+
+def solitary_convergence(data_dir, grids, eps=0.3, depths=5.0) -> dict:
+    """Grid convergence of the solitary wave's crest error (crest height after `depths`
+    depths over A, minus 1) over grids (dx, dz) refined by 2: errors and observed orders."""
+    runs = [solitary(eps, data_dir, tuple(g), depths=depths) for g in grids]
+    h = [g[1] for g in grids]
+    crest = [r["crest_error"] for r in runs]
+    loss = [r["crest_ratio"] - 1 for r in runs]
+    return {"grids": [list(g) for g in grids], "crest_errors": crest, "crest_losses": loss,
+            "celerity_errors": [r["celerity_error"] for r in runs],
+            "orders_crest_error": observed_order(h, crest), "orders_crest_loss": observed_order(h, loss)}
