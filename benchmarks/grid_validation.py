@@ -52,8 +52,8 @@ def claims(res: str) -> list:
 
 
 def holds(x, bound, kind) -> bool:
-    return {"abs<": abs(x) < bound, "abs<=": abs(x) <= bound, "abs-1<": abs(x - 1) < bound,
-            ">": x > bound, ">=": x >= bound}[kind]
+    return bool({"abs<": abs(x) < bound, "abs<=": abs(x) <= bound, "abs-1<": abs(x - 1) < bound,
+            ">": x > bound, ">=": x >= bound}[kind])
 
 
 def main() -> None:
@@ -72,6 +72,7 @@ def main() -> None:
         checks = {m: {"value": r[m], "bound": b, "kind": k, "holds": holds(r[m], b, k)} for m, (b, k) in bounds.items()}
         out["cases"][name] = {"metrics": r, "claims": checks, "wall_s": time.perf_counter() - t0}
         print(f"{name}: {r}  ({time.perf_counter() - t0:.0f} s)", flush=True)
+        _write(out, args)  # after each case: a long run keeps what it has
     if not only or "convergence" in only:
         base = (0.02, 0.01) if res == "paper" else (0.04, 0.02)
         grids = [(base[0] / 2**i, base[1] / 2**i) for i in range(3)]
@@ -81,6 +82,10 @@ def main() -> None:
             "orders_crest_error": {"value": min(r["orders_crest_error"]), "bound": 1.0, "kind": ">=",
                                    "holds": min(r["orders_crest_error"]) >= 1.0}}, "wall_s": time.perf_counter() - t0}
         print(f"convergence: {r}", flush=True)
+    _write(out, args)
+
+
+def _write(out, args):
     out["all_hold"] = all(c["holds"] for case in out["cases"].values() for c in case["claims"].values())
     write("grid_validation" + ("_quick" if args.quick else ""), out)
 
