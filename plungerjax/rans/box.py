@@ -99,10 +99,3 @@ class BoxGrid:
         fz = self.dx * self.dz * jnp.sum(rate * p)
         fx = jnp.sum(self.rows(Z) * self.dz * p[self.front])
         return fz, fx
-
-    def face_forces(self, p, rate):
-        """(bottom, top) [N/m]: the upward force on the bottom face and the downward force
-        on the top face, the parts of F_z where dV/dZ > 0 and < 0."""
-        up = self.dx * self.dz * jnp.sum(jnp.maximum(rate, 0.0) * p)
-        down = -self.dx * self.dz * jnp.sum(jnp.minimum(rate, 0.0) * p)
-        return up, down
