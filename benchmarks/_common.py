@@ -51,3 +51,10 @@ def write(name: str, data: dict) -> Path:
         tmp.write_text(json.dumps(data, indent=1, default=float) + "\n")
     print(f"wrote {path}")
     return path
+
+
+def holds(x, bound, kind) -> bool:
+    """Whether a metric x meets its claim: kind 'abs<' (|x| < bound), 'abs<=', 'abs-1<'
+    (|x - 1| < bound), '>' or '>='."""
+    return bool({"abs<": abs(x) < bound, "abs<=": abs(x) <= bound, "abs-1<": abs(x - 1) < bound,
+                 ">": x > bound, ">=": x >= bound}[kind])

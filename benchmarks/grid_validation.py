@@ -18,7 +18,7 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from _common import SHARED_DATA, write  # noqa: E402
+from _common import SHARED_DATA, holds, write  # noqa: E402
 
 from plungerjax import validation as v  # noqa: E402
 
@@ -49,11 +49,6 @@ def claims(res: str) -> list:
                                                             "height_max_error": (0.05, "abs<"),
                                                             "connected_fraction": (0.999, ">")}),
     ]
-
-
-def holds(x, bound, kind) -> bool:
-    return bool({"abs<": abs(x) < bound, "abs<=": abs(x) <= bound, "abs-1<": abs(x - 1) < bound,
-            ">": x > bound, ">=": x >= bound}[kind])
 
 
 def main() -> None:

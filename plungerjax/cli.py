@@ -7,7 +7,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from .errors import PlungerError, SolverNotAvailable
+from .errors import PlungerError, SceneError, SolverNotAvailable
 from .plan import PRESETS, SOLVERS
 
 DEFAULT_CASE = "L10H10P3"
@@ -59,21 +59,40 @@ def cmd_show(args) -> int:
     return 0
 
 
+def _switches(args) -> dict:
+    """Plan switches given on the command line."""
+    sw = {}
+    if getattr(args, "kernel", None):
+        sw["sph_kernel"] = args.kernel
+    if getattr(args, "density_diffusion", None) is not None:
+        sw["density_diffusion"] = args.density_diffusion
+    if getattr(args, "trajectory", None):
+        sw["box_motion"] = "prescribed"
+    return sw
+
+
 def cmd_run(args) -> int:
     from .plan import plan
     from .plots import plot_result, plot_snapshot
     from .simulate import simulate
 
     scene = _scene(args.case, args.resolution, args.t_end)
-    p = plan(scene, args.solver, precision=args.precision)
+    trajectory = None
+    if args.trajectory:
+        if args.solver != "sph":
+            raise SceneError("--trajectory", args.trajectory, "only with --solver sph (the grid box is dynamic)")
+        from .sph.trajectory import Trajectory
+
+        trajectory = Trajectory.read(args.trajectory)
+    p = plan(scene, args.solver, precision=args.precision, **_switches(args))
     if not args.quiet:
         print(p.describe(), file=sys.stderr)
     out = Path(args.out)
     result = simulate(scene, args.solver, plan=p, progress=False if args.quiet else None, out=out,
-                      checkpoint_every=args.checkpoint_every, resume=args.resume)
+                      checkpoint_every=args.checkpoint_every, resume=args.resume, trajectory=trajectory)
     h5 = out / f"{scene.name}-{args.solver}.h5"
     pngs = [plot_result(result, out / f"{scene.name}-{args.solver}.png")]
-    if "F" in result.fields:
+    if result.fields:
         pngs.append(plot_snapshot(result, out / f"{scene.name}-{args.solver}-snapshot.png", t=0.32))
     print(f"wrote {h5}")
     for png in pngs:
@@ -124,6 +143,11 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint-every", type=int, default=10, metavar="N",
                    help="write a state checkpoint every N chunks (0: never; default 10)")
     r.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    r.add_argument("--trajectory", metavar="FILE",
+                   help="SPH: prescribe the box motion from a time,z CSV or a results file's /body")
+    r.add_argument("--kernel", choices=("johnson", "wendland"), help="SPH kernel (default: the paper's johnson)")
+    r.add_argument("--density-diffusion", type=float, metavar="DELTA",
+                   help="SPH: delta-SPH coefficient (default 0, the paper's scheme; 0.1 typical)")
     r.set_defaults(func=cmd_run)
 
     e = sub.add_parser("export", help="export a results file")

@@ -29,3 +29,23 @@ def eta_at(x_centres, surface_height, x_gauges, still_water_level):
     """
     w = hat_weights(x_centres, x_gauges).astype(surface_height.dtype)
     return w @ surface_height - still_water_level
+
+
+def leading_wave(time, eta, depth, threshold=0.1):
+    """The leading wave in a gauge record (numpy): (crest elevation / depth, crest time,
+    arrival time). The leading wave is the first positive excursion above `threshold` x
+    the record's largest elevation; its crest is its maximum (crest above the SWL, i.e.
+    the amplitude: the paper's "wave height" of a leading solitary-like wave); arrival
+    is the first time it passes the threshold. NaN where no wave arrives."""
+    import numpy as np
+
+    t, e = np.asarray(time, float), np.asarray(eta, float)
+    top = np.nanmax(e)
+    if not top > 0:
+        return float("nan"), float("nan"), float("nan")
+    above = e > threshold * top
+    first = int(np.argmax(above))
+    after = np.flatnonzero(~above[first:])
+    last = first + (int(after[0]) if after.size else len(e) - first)
+    k = first + int(np.argmax(e[first:last]))
+    return float(e[k] / depth), float(t[k]), float(t[first])

@@ -46,7 +46,7 @@ SOLVERS = ("rans", "sph", "hydrostatic")
 CFL_GRID = 0.5
 SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
 CFL_SPH = 0.2
-H_OVER_DP = 1.3  # SPH smoothing length over particle spacing
+H_OVER_DP = 1.3  # SPH smoothing length over particle spacing (sph/solver.py: why)
 OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)
 STOP_SPEED = 1.0  # [m s^-1] speed scale of the smooth bottom stop (body.py)
 NX_MULTIPLE, NZ_MULTIPLE = 8, 16  # cell counts rounded up so multigrid can coarsen
@@ -69,6 +69,9 @@ class Plan:
     friction_model:  "excess" (default), "coulomb" or "none" (body.py).
     turbulence:      "k-epsilon" or "laminar" (grid).
     outlet:          "radiation" where the domain ends before the flume, else "wall".
+    sph_kernel:      "johnson" (the paper's, Eqs. 17-18) or "wendland" (SPH).
+    density_diffusion: delta-SPH coefficient (0: off, the paper's scheme; 0.1 typical).
+    box_motion:      "dynamic" (dynamic equilibrium) or "prescribed" (a trajectory; SPH).
     """
 
     solver: str
@@ -94,6 +97,9 @@ class Plan:
     friction_model: str = "excess"
     turbulence: str = "k-epsilon"
     outlet: str = "radiation"
+    sph_kernel: str = "johnson"
+    density_diffusion: float = 0.0
+    box_motion: str = "dynamic"
 
     @property
     def t_end(self) -> float:
@@ -136,7 +142,12 @@ class Plan:
         if self.snapshot_outputs:
             times = ", ".join(f"{k * self.output_dt:.3g}" for k in self.snapshot_outputs)
             lines.append(f"  snapshots       t = {times} s")
-        lines.append(f"  physics         turbulence: {self.turbulence}, friction: {self.friction_model}")
+        if self.solver == "sph":
+            diffusion = f"delta-SPH {self.density_diffusion:g}" if self.density_diffusion else "none"
+            lines.append(f"  physics         kernel: {self.sph_kernel}, density diffusion: {diffusion}, "
+                         f"box: {self.box_motion}, friction: {self.friction_model}")
+        else:
+            lines.append(f"  physics         turbulence: {self.turbulence}, friction: {self.friction_model}")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -221,6 +232,9 @@ def plan(
         dx = dz = 0.0
         nx = nz = 0
         dp = sp["dp"]
+        # whole lattice columns and rows: the far wall stands dp/2 beyond the last column
+        length = dp * max(1, math.floor(length / dp + 1e-9))
+        height = dp * math.ceil(height / dp - 1e-9)
         h = H_OVER_DP * dp
         c0 = 10.0 * u_max
         stop_length = dp
@@ -242,22 +256,26 @@ def plan(
     dt = output_dt / steps_per_output
     n_outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
     snaps = tuple(sorted({int(round(t / output_dt)) for t in scene.run.snapshots}))
-    outlet = "radiation" if length < scene.flume.length - 1e-12 else "wall"
+    outlet = "radiation" if length < scene.flume.length - 1e-12 and solver != "sph" else "wall"  # SPH: a far wall
     fields = dict(
         solver=solver, resolution=resolution, precision=precision, length=length, height=height,
         dx=dx, dz=dz, nx=nx, nz=nz, dp=dp, h=h, c0=c0, dt=dt,
         n_steps=n_outputs * steps_per_output, steps_per_output=steps_per_output,
         n_outputs=n_outputs, snapshot_outputs=snaps, chunk_outputs=min(10, n_outputs),
-        u_max=u_max, stop_length=stop_length, outlet=outlet,
+        u_max=u_max, stop_length=stop_length, outlet=outlet, density_diffusion=0.0,
     )  # fmt: skip
     allowed = {"friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),
-               "outlet": ("radiation", "wall"), "chunk_outputs": None}
+               "outlet": ("radiation", "wall"), "chunk_outputs": None,
+               "sph_kernel": ("johnson", "wendland"), "density_diffusion": None,
+               "box_motion": ("dynamic", "prescribed")}
     for key, value in switches.items():
         if key not in allowed:
             raise SceneError(key, value, f"a plan switch: {', '.join(allowed)}")
         if allowed[key] is not None and value not in allowed[key]:
             raise SceneError(key, value, f"one of {', '.join(allowed[key])}")
         fields[key] = value
+    if not 0 <= fields["density_diffusion"] <= 1:
+        raise SceneError("density_diffusion", fields["density_diffusion"], "[0, 1] (delta-SPH; 0.1 typical)")
     if not 1 <= fields["chunk_outputs"]:
         raise SceneError("chunk_outputs", fields["chunk_outputs"], ">= 1")
     return Plan(**fields)

@@ -56,6 +56,8 @@ def plot_snapshot(result, path, t: float = 0.32) -> Path:
     times = np.asarray(result.field_time)
     k = int(np.argmin(np.abs(times - t)))
     plan = result.plan
+    if "F" not in result.fields:
+        return _plot_particles(result, path, k)
     F = np.asarray(result.fields["F"][k])
     p = np.asarray(result.fields["p"][k]) if "p" in result.fields else None
     x = (np.arange(plan.nx) + 0.5) * plan.dx
@@ -66,6 +68,33 @@ def plot_snapshot(result, path, t: float = 0.32) -> Path:
         im = ax.pcolormesh(x, z, pm.T, shading="auto", cmap="viridis")
         fig.colorbar(im, ax=ax, label="pressure [Pa]")
     ax.contour(x, z, F.T, levels=[0.5], colors="k", linewidths=1.2)
+    box = result.scene.box
+    if box is not None:
+        zb = float(np.interp(times[k], np.asarray(result.body.time), np.asarray(result.body.z)))
+        ax.add_patch(matplotlib.patches.Rectangle((0, zb), box.length, box.height, color="0.5", alpha=0.8))
+    ax.set_xlim(0, min(plan.length, 1.0))
+    ax.set_ylim(0, plan.height)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x from the end wall [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
+    return _save(fig, path)
+
+
+def _plot_particles(result, path, k) -> Path:
+    """The SPH snapshot: water particles coloured by pressure, and the box."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    times = np.asarray(result.field_time)
+    plan = result.plan
+    x, z, p = (np.asarray(result.fields[n][k]) for n in ("x", "z", "p"))
+    fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+    lo, hi = np.percentile(p, [2, 98])
+    im = ax.scatter(x, z, c=p, s=2.0, cmap="viridis", vmin=lo, vmax=hi, linewidths=0)
+    fig.colorbar(im, ax=ax, label="pressure [Pa]")
     box = result.scene.box
     if box is not None:
         zb = float(np.interp(times[k], np.asarray(result.body.time), np.asarray(result.body.z)))

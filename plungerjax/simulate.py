@@ -187,7 +187,7 @@ def _is_traced(tree) -> bool:
 
 def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=None,
              checkpoint: bool = True, out: str | os.PathLike | None = None,
-             checkpoint_every: int = 0, resume: bool = False):
+             checkpoint_every: int = 0, resume: bool = False, trajectory=None):
     """Run `scene` with `solver`; returns a `Result` (see io.py for its layout).
 
     params: a `Params` pytree (default `scene.params()`); plan: a `Plan` (default
@@ -208,7 +208,7 @@ def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=No
         jax.config.update("jax_enable_x64", True)
     params = scene.params() if params is None else params
     params = jax.tree_util.tree_map(lambda a: jnp.asarray(a, plan.dtype), params)
-    sol = get_solver(solver, scene, plan)
+    sol = get_solver(solver, scene, plan, trajectory=trajectory)
     if _is_traced(params):
         state, obs, (finite, values) = rollout(sol, params, plan, checkpoint=checkpoint)
         limits = guard_limits(sol, params)

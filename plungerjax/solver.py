@@ -35,15 +35,18 @@ class Observation(eqx.Module):
     diagnostics: dict
 
 
-_PENDING = {
-    "sph": "the particle solver 'sph' is not yet available (issue #5 builds it)",
-}
+_PENDING: dict = {}
 
 
-def get_solver(name: str, scene, plan):
-    """The solver called `name`, built for (scene, plan)."""
+def get_solver(name: str, scene, plan, trajectory=None):
+    """The solver called `name`, built for (scene, plan); `trajectory` (sph.trajectory
+    .Trajectory) drives the box when plan.box_motion is "prescribed"."""
     if name in _PENDING:
         raise SolverNotAvailable(f"{_PENDING[name]}; available now: {', '.join(available())}")
+    if name == "sph":
+        from .sph.solver import SphSolver
+
+        return SphSolver(scene, plan, trajectory=trajectory)
     if name == "rans":
         from .rans.solver import RansSolver
 
@@ -56,4 +59,4 @@ def get_solver(name: str, scene, plan):
 
 
 def available() -> list[str]:
-    return ["rans", "hydrostatic"]
+    return ["rans", "sph", "hydrostatic"]

@@ -1,7 +1,7 @@
-"""Validation cases of the grid solver: each runs a scene and returns its numbers.
+"""Validation cases of both solvers: each runs a scene and returns its numbers.
 
-One home for the checks of the grid-solver issue, so that `tests/` runs them at the
-coarse preset and asserts, and `benchmarks/grid_validation.py` runs the same code at the
+One home for the checks of the solver issues, so that `tests/` runs them at the
+coarse preset and asserts, and `benchmarks/` runs the same code at the
 paper preset and records the numbers as JSON. Every function takes the resolution (a
 preset name or a (dx, dz) pair) and returns a dict of plain floats.
 
@@ -184,21 +184,13 @@ def sloshing(resolution="coarse", amplitude=0.02, t_end=2.0) -> dict:
             "sharpness": sharpness(np.asarray(snaps[max(snaps)]["F"]), plan.dx, plan.dz)}
 
 
-def dam_break(n2, data_dir, resolution="coarse", a=0.1) -> dict:
+def score_dam_break(times, front, height, n2, data_dir, a=0.1) -> dict:
     """Martin & Moyce (1952): front Z(T) RMS relative error over 0.84 <= T <= 3.33 with
-    the best gate-release shift |dT| <= 0.3; residual height H(tau) max error (tau <= 2.5);
-    water connected to the main body; volume change."""
+    the best gate-release shift |dT| <= 0.3, and the residual height H(tau) max error
+    (tau <= 2.5). front [m] from the end wall and height [m] at the wall, at `times` [s]."""
     n = np.sqrt(n2)
-    scene = tank(0.6, 0.0, height=0.4, gauges=(0.55,), column=Column(a, n2 * a))
-    t_end = 3.4 / n / np.sqrt(G / a)
-    solver, plan, params = setup(scene, t_end, resolution, chunk_outputs=100)
-    plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
-    state, obs, snaps = run(solver, params, plan, progress=False)
-    times = np.array(sorted(snaps)) * plan.output_dt
-    F = np.stack([np.asarray(snaps[k]["F"]) for k in sorted(snaps)])
-    H = F.sum(2) * plan.dz
-    front = np.array([(np.flatnonzero(h >= 0.5 * plan.dz).max() + 1) * plan.dx for h in H]) / a
-    T = n * times * np.sqrt(G / a)
+    T = n * np.asarray(times) * np.sqrt(G / a)
+    front = np.asarray(front) / a
     ref = read_reference_csv(Path(data_dir) / f"dambreak_martin_moyce1952_n2-{n2}_front.csv")
     m = (ref["T"] >= 0.84) & (ref["T"] <= 3.33)
     shifts = np.linspace(-0.3, 0.3, 61)
@@ -207,11 +199,29 @@ def dam_break(n2, data_dir, resolution="coarse", a=0.1) -> dict:
     best = int(np.argmin(rms))
     refh = read_reference_csv(Path(data_dir) / f"dambreak_martin_moyce1952_n2-{n2}_height.csv")
     mh = refh["tau"] <= 2.5
-    Hw = H[:, 0] / (n2 * a)
+    Hw = np.asarray(height) / (n2 * a)
+    err = np.max(np.abs(np.interp(refh["tau"][mh], np.asarray(times) * np.sqrt(G / a), Hw) - refh["H"][mh]))
+    return {"front_rms": float(rms[best]), "shift_dT": float(shifts[best]), "height_max_error": float(err)}
+
+
+def dam_break_scene(n2, a=0.1) -> Scene:
+    return tank(0.6, 0.0, height=0.4, gauges=(0.55,), column=Column(a, n2 * a))
+
+
+def dam_break(n2, data_dir, resolution="coarse", a=0.1) -> dict:
+    """Grid solver on Martin & Moyce (1952) (`score_dam_break`); also the share of water
+    connected to the main body and the volume change."""
+    n = np.sqrt(n2)
+    t_end = 3.4 / n / np.sqrt(G / a)
+    solver, plan, params = setup(dam_break_scene(n2, a), t_end, resolution, chunk_outputs=100)
+    plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    times = np.array(sorted(snaps)) * plan.output_dt
+    F = np.stack([np.asarray(snaps[k]["F"]) for k in sorted(snaps)])
+    H = F.sum(2) * plan.dz
+    front = np.array([(np.flatnonzero(h >= 0.5 * plan.dz).max() + 1) * plan.dx for h in H])
     vol = np.asarray(obs.water_volume)
-    return {"front_rms": float(rms[best]), "shift_dT": float(shifts[best]),
-            "height_max_error": float(np.max(np.abs(np.interp(refh["tau"][mh], times * np.sqrt(G / a), Hw)
-                                                    - refh["H"][mh]))),
+    return {**score_dam_break(times, front, H[:, 0], n2, data_dir, a),
             "connected_fraction": connected_volume_fraction(F[-1]), "volume_change": float(vol[-1] / vol[0] - 1)}
 
 
@@ -281,3 +291,79 @@ def solitary_convergence(data_dir, grids, eps=0.3, depths=5.0) -> dict:
     return {"grids": [list(g) for g in grids], "crest_errors": crest, "crest_losses": loss,
             "celerity_errors": [r["celerity_error"] for r in runs],
             "orders_crest_error": observed_order(h, crest), "orders_crest_loss": observed_order(h, loss)}
+
+
+# -- the particle solver ------------------------------------------------------------------
+def sph_setup(scene, t_end, resolution="coarse", precision="float64", trajectory=None, **switches):
+    """(solver, plan, params) of an SPH run."""
+    plan = make_plan(scene, "sph", resolution=resolution, precision=precision, t_end=t_end, **switches)
+    params = scene.params().astype(plan.dtype)
+    return get_solver("sph", scene, plan, trajectory=trajectory), plan, params
+
+
+def sph_still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0.1, length=0.4) -> dict:
+    """Still water in a closed tank: after t_end, the mean water speed over sqrt(g h); the
+    bottom wall's load (the repellent reactions) over rho g h times its length, i.e. the
+    mean bottom pressure; the particle pressure against rho g (h - z), summed over all
+    water and in the lowest row alone (row-to-row density noise next to a repellent wall:
+    reported, see README); the largest |eta| in the last 10 records; escapes."""
+    from .sph.forces import pressure
+
+    scene = tank(length, depth, height=0.2, gauges=(0.5 * length,))
+    solver, plan, params = sph_setup(scene, t_end, resolution, precision)
+    state, obs, _ = run(solver, params, plan, progress=False)
+    x, z = np.asarray(state.x), np.asarray(state.z)
+    speed = np.hypot(np.asarray(state.u), np.asarray(state.w))
+    p = np.asarray(pressure(state.rho, solver.k.B))
+    low = (z < z.min() + 0.5 * plan.dp) & (x > 2 * plan.h) & (x < plan.length - 2 * plan.h)
+    exact = 1000.0 * G * (depth - z[low])
+    _, _, r = solver.rates(state, params)
+    bottom = np.asarray(state.bz) < 0
+    load = -float(np.sum(np.asarray(r.fz)[bottom]))
+    return {"mean_speed": float(speed.mean() / np.sqrt(G * depth)),
+            "lowest_row_pressure_error": float(np.mean(p[low]) / np.mean(exact) - 1),
+            "mean_pressure_error": float(np.sum(p) / np.sum(1000.0 * G * np.maximum(depth - z, 0.0)) - 1),
+            "bottom_load_error": load / (1000.0 * G * depth * plan.length) - 1,
+            "max_eta": float(np.max(np.abs(np.asarray(obs.eta)[-10:]))),
+            "escaped": float(solver.escaped(state))}
+
+
+def _sph_snapshots(solver, plan, params):
+    plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
+    state, obs, snaps = run(solver, params, plan, progress=False)
+    return state, obs, [snaps[k] for k in sorted(snaps)], np.array(sorted(snaps)) * plan.output_dt
+
+
+def sph_dam_break(n2, data_dir, resolution="coarse", a=0.1, precision="float64", **switches) -> dict:
+    """SPH on Martin & Moyce (1952) (`score_dam_break`): the front is the farthest water
+    particle plus half a spacing (its area's edge); the residual height is the highest
+    particle within one spacing of the wall plus half a row."""
+    n = np.sqrt(n2)
+    t_end = 3.4 / n / np.sqrt(G / a)
+    solver, plan, params = sph_setup(dam_break_scene(n2, a), t_end, resolution, precision, **switches)
+    state, obs, snaps, times = _sph_snapshots(solver, plan, params)
+    row = n2 * a / max(1, round(n2 * a / plan.dp))
+    front = np.array([np.max(s["x"]) + 0.5 * plan.dp for s in snaps])
+    height = np.array([np.max(np.where(s["x"] < plan.dp, s["z"], 0.0)) + 0.5 * row for s in snaps])
+    vol = np.asarray(obs.water_volume)
+    return {**score_dam_break(times, front, height, n2, data_dir, a), "volume_change": float(vol[-1] / vol[0] - 1),
+            "escaped": float(solver.escaped(state))}
+
+
+def sph_floating_box(density=500.0, resolution="coarse", t_end=1.5, start=-0.03, precision="float64",
+                     flume=0.4) -> dict:
+    """A box of `density` (friction 0) released at `start` below the SWL floats: its
+    draft (mean water level at x = 0.2 m minus the box bottom, averaged over the last
+    third of the run) against Archimedes' rho_b H / rho."""
+    from .scene import Box
+
+    scene = Scene(name="floating", flume=Flume(length=flume, height=0.3), water=Water(depth=0.1),
+                  box=Box(length=0.1, density=density, friction=0.0, start=start), gauges=Gauges(x=(0.2,)))
+    solver, plan, params = sph_setup(scene, t_end, resolution, precision, friction_model="none")
+    state, obs, _ = run(solver, params, plan, progress=False)
+    tail = slice(2 * len(obs.z) // 3, None)
+    level = 0.1 + np.asarray(obs.eta)[tail, 0]
+    draft = float(np.mean(level - np.asarray(obs.z)[tail]))
+    exact = density * scene.box.height / 1000.0
+    return {"draft": draft, "exact": exact, "error": draft / exact - 1,
+            "z_range": float(np.ptp(np.asarray(obs.z)[tail])), "inside_box": float(solver.inside_box(state))}

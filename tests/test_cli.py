@@ -24,9 +24,23 @@ def test_show_toml_reads_back(tmp_path, capsys):
     assert "dx = 10 mm" in capsys.readouterr().out
 
 
-def test_run_with_a_missing_solver_says_so(capsys):
-    assert main(["run", "L10H10P3", "--solver", "sph"]) == 2
-    assert "not yet available" in capsys.readouterr().err
+def test_sph_run_from_the_command_line_writes_the_same_results(tmp_path, capsys):
+    """`--solver sph`: the results file and figures of the grid solver, then the same
+    case with the box prescribed from that file's /body (`--trajectory`)."""
+    out = tmp_path / "out"
+    args = ["run", "L10H10P3", "--solver", "sph", "--resolution", "coarse", "--t-end", "0.2", "--out", str(out),
+            "--quiet"]
+    assert main(args) == 0
+    h5 = out / "L10H10P3-sph.h5"
+    r = read_result(h5)
+    assert r.solver == "sph" and r.gauges.eta.shape == (21, 2) and "x" in r.fields
+    assert (out / "L10H10P3-sph.png").exists() and (out / "L10H10P3-sph-snapshot.png").exists()
+    again = tmp_path / "again"
+    assert main(args[:-3] + ["--out", str(again), "--quiet", "--trajectory", str(h5)]) == 0
+    r2 = read_result(again / "L10H10P3-sph.h5")
+    assert abs(r2.body.z - r.body.z).max() < 1e-6 and r2.plan.box_motion == "prescribed"
+    assert main(["run", "L10H10P3", "--trajectory", str(h5), "--out", str(tmp_path / "x")]) == 1
+    assert "--trajectory" in capsys.readouterr().err
 
 
 def test_bad_name_exits_nonzero_with_suggestion(capsys):

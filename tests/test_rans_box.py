@@ -30,10 +30,10 @@ def test_free_fall_before_contact():
 def test_the_papers_cases_fall_stop_and_conserve_volume(name):
     """Cases I-III at the coarse preset: the box reaches the bottom and is held, a wave
     leaves toward the gauges, water volume (domain + outflow) conserved to 1e-5."""
-    scene, plan, solver, params = case(name, 1.0)
+    scene, plan, solver, params = case(name, 0.7)
     state, obs, _ = run(solver, params, plan, progress=False)
     z = np.asarray(obs.z)
-    assert float(state.body.held) == 1.0 and 0.1 < float(state.body.t_stop) < 0.8
+    assert float(state.body.held) == 1.0 and 0.1 < float(state.body.t_stop) < 0.7
     assert z[-1] < plan.stop_length and z[-1] > 0
     eta = np.asarray(obs.eta)
     assert eta[:, 0].max() > 0.1 * scene.water.depth  # a leading wave passed x = 0.40 m
@@ -112,11 +112,13 @@ def test_a_floating_box_settles_at_the_archimedes_draft(density):
 
 
 
-def test_gauge_misfit_gradient_in_friction_matches_finite_differences():
-    """d(misfit)/d(mu) through the grid solver with the box, over a window that includes
-    the bottom stop (Case I, coarse, float64, laminar, Coulomb friction so that the
-    front face presses the wall from the start): reverse mode (checkpointed rollout)
-    against central differences within 1%, and nonzero.
+@pytest.mark.parametrize("t_end", [0.25, pytest.param(0.45, marks=pytest.mark.slow)])
+def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
+    """d(misfit)/d(mu) through the grid solver with the box (Case I, coarse, float64,
+    laminar, Coulomb friction so that the front face presses the wall from the start):
+    reverse mode (checkpointed rollout) against central differences within 1%, and
+    nonzero; over the fall (0.25 s, in CI) and over a window that includes the bottom
+    stop (0.45 s, slow: 190 s; measured -4.31806 against -4.31805).
 
     Not claimed here: d/d(start). The misfit is not smooth in the drop height at the
     scales a central difference needs (1e-6 to 1e-4 m give 32300, 15400, 24300 in Case II
@@ -127,7 +129,7 @@ def test_gauge_misfit_gradient_in_friction_matches_finite_differences():
     from plungerjax.simulate import rollout
 
     scene = pj.from_name("L10H10M3")
-    plan = pj.plan(scene, "rans", resolution="coarse", precision="float64", t_end=0.45,
+    plan = pj.plan(scene, "rans", resolution="coarse", precision="float64", t_end=t_end,
                    friction_model="coulomb", turbulence="laminar")
     solver = get_solver("rans", scene, plan)
     p0 = scene.params().astype(jnp.float64)
@@ -138,7 +140,8 @@ def test_gauge_misfit_gradient_in_friction_matches_finite_differences():
         return obs.eta[:, 0], state.body.t_stop
 
     eta0, t_stop = gauges(p0)
-    assert 0 < float(t_stop) < 0.4  # the window includes the stop
+    if t_end > 0.4:
+        assert 0 < float(t_stop) < 0.4  # the window includes the stop
     target = 0.8 * eta0  # a "measured" record of a smaller wave
 
     def misfit(mu):

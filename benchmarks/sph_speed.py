@@ -1,0 +1,114 @@
+"""Speed of the SPH solver on Case II (L10H10P3) at the paper spacing (dp = 4 mm),
+float32 and float64 (issue: SPH solver item 6).
+
+Per precision: the particle count; compile time apart; particle-steps per second (median
+of repeats of a fixed window of steps from the state at t = 0.25 s, the box in the water);
+and the split of a step among the neighbour search (sort + candidate windows), the
+water-water momentum pass, the boundary-water pass and the continuity pass, each jitted
+alone on the same state (median of repeats). Per CPU-second figures divide by the cores
+JAX uses here. Ratios: float64 over float32 (same process); the reference points of the
+issue (PySPH 2.0e5, jax-sph 1e5, DualSPHysics 5.4 CPU 1.3e6 particle-steps per CPU-second)
+over ours; `pysph_dambreak.py` measures PySPH itself on this machine.
+
+    python benchmarks/sph_speed.py [--window 200] [--repeats 3]   # -> results/sph_speed.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp
+from _common import block, compile_and_time, write
+from jax import lax
+
+import plungerjax as pj
+from plungerjax.simulate import run
+from plungerjax.solver import get_solver
+from plungerjax.sph.forces import boundary_sums, continuity, water_sums
+from plungerjax.sph.neighbours import candidates, sort_order
+
+REFERENCE = {"pysph": 2.0e5, "jax_sph": 1.0e5, "dualsphysics_cpu": 1.3e6}  # per CPU-second (the issue)
+
+
+def median_call(fn, *args, repeats=7):
+    block(fn(*args))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        block(fn(*args))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def stage_split(solver, s, params):
+    k, g = solver.k, solver.grid
+    s2, nb, _ = solver.rates(s, params)
+    nbb = candidates(g, s2.x, s2.z, s2.bx, s2.bz)
+    bnx, bnz = jnp.asarray(solver.bnx, s.x.dtype), jnp.asarray(solver.bnz, s.x.dtype)
+
+    def search(s):
+        o = sort_order(g, s.x, s.z)
+        x, z = s.x[o], s.z[o]
+        return candidates(g, x, z).index, candidates(g, x, z, s.bx, s.bz).index
+
+    parts = {
+        "neighbour_search": median_call(jax.jit(search), s),
+        "water_momentum": median_call(jax.jit(lambda s: water_sums(k, params.alpha, s.x, s.z, s.u, s.w, s.rho,
+                                                                   s.mass, nb.index)), s2),
+        "boundary": median_call(jax.jit(lambda s: boundary_sums(k, s.bx, s.bz, bnx, bnz, s.x, s.z, s.mass,
+                                                                nbb.index)), s2),
+        "continuity": median_call(jax.jit(lambda s: continuity(k, s.x, s.z, s.u, s.w, s.rho, s.mass, nb.index)), s2),
+        "whole_step": median_call(jax.jit(lambda s: solver.step(s, params)), s),
+    }
+    parts["parts_sum"] = sum(v for n, v in parts.items() if n != "whole_step")
+    return parts
+
+
+def one_precision(precision, window, repeats):
+    scene = pj.from_name("L10H10P3")
+    plan = pj.plan(scene, "sph", resolution="paper", precision=precision, t_end=0.25)
+    solver = get_solver("sph", scene, plan)
+    params = scene.params().astype(plan.dtype)
+    t0 = time.perf_counter()
+    state, _, _ = run(solver, params, plan, progress=False)
+    warmup_s = time.perf_counter() - t0
+
+    @jax.jit
+    def advance(s, p):
+        return lax.fori_loop(0, window, lambda _, q: solver.step(q, p), s)
+
+    timing, _ = compile_and_time(advance, state, params, repeats=repeats)
+    n = solver.n_particles
+    rate = n * window / timing["median_s"]
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"particles": n, "water_particles": int(state.x.shape[0]), "window_steps": window, "dt": plan.dt,
+            "candidate_width": solver.grid.width, "warmup_to_0.25s_s": warmup_s, **timing,
+            "ms_per_step": 1e3 * timing["median_s"] / window, "particle_steps_per_s": rate,
+            "cores": cores, "particle_steps_per_cpu_s": rate / cores,
+            "wall_s_per_sim_s": timing["median_s"] / (window * plan.dt),
+            "split_s": stage_split(solver, state, params)}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--window", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args()
+    out = {p: one_precision(p, a.window, a.repeats) for p in ("float32", "float64")}
+    ours = out["float32"]["particle_steps_per_cpu_s"]
+    out["ratios"] = {"float64_over_float32_time": out["float64"]["median_s"] / out["float32"]["median_s"],
+                     **{f"ours_over_{k}": ours / v for k, v in REFERENCE.items()}}
+    out["reference_per_cpu_s"] = REFERENCE
+    print(out)
+    write("sph_speed", out)
+
+
+if __name__ == "__main__":
+    main()

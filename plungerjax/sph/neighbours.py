@@ -1,0 +1,120 @@
+"""Neighbours by sorting (DESIGN.md, choice 4).
+
+Particles are binned into square cells of side 2h (the kernel support), cell index
+c = cx * ncz + cz (x-major), and sorted by it. The 3x3 cells around a particle then
+form three contiguous runs of the sorted order, one per cell column cx-1, cx, cx+1, each
+spanning the rows cz-1..cz+1. Each run is read through a static window of `width`
+candidates (padded, masked); pairs at r >= 2h are masked later by the kernel.
+
+Overflow: a run longer than the window would silently drop pairs. `Neighbours.occupancy`
+is the longest run (max over particles and columns); the solver records its running
+maximum and the driver stops the run when it exceeds `width`, naming both numbers.
+
+Particles outside the cell grid are clamped into its edge cells: still found by their
+true neighbours (the distance decides), never lost; the solver's guards report them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CellGrid:
+    """Static cell layout: origin (x0, z0) [m], cell side [m], counts, window width."""
+
+    x0: float
+    z0: float
+    size: float
+    ncx: int
+    ncz: int
+    width: int
+
+    @classmethod
+    def covering(cls, x_min, x_max, z_min, z_max, support, width) -> CellGrid:
+        """Cells of side `support` (2h) covering the box [x_min, x_max] x [z_min, z_max]."""
+        ncx = max(3, math.ceil((x_max - x_min) / support) + 1)
+        ncz = max(3, math.ceil((z_max - z_min) / support) + 1)
+        return cls(x0=x_min, z0=z_min, size=support, ncx=ncx, ncz=ncz, width=int(width))
+
+    @property
+    def n_cells(self) -> int:
+        return self.ncx * self.ncz
+
+    def cell_xz(self, x, z):
+        """Integer cell coordinates, clamped into the grid."""
+        cx = jnp.clip(jnp.floor((x - self.x0) / self.size).astype(jnp.int32), 0, self.ncx - 1)
+        cz = jnp.clip(jnp.floor((z - self.z0) / self.size).astype(jnp.int32), 0, self.ncz - 1)
+        return cx, cz
+
+
+class Neighbours(eqx.Module):
+    """Candidates (n, 3 width) of each particle in the *sorted* order (-1: none) and the
+    longest run met (compare with the window width)."""
+
+    index: jax.Array
+    occupancy: jax.Array
+
+
+def sort_order(grid: CellGrid, x, z):
+    """The permutation that sorts particles by cell (stable: ties keep their order)."""
+    cx, cz = grid.cell_xz(jax.lax.stop_gradient(x), jax.lax.stop_gradient(z))
+    return jnp.argsort(cx * grid.ncz + cz, stable=True)
+
+
+def candidates(grid: CellGrid, x, z, xq=None, zq=None) -> Neighbours:
+    """Neighbour candidates among particles (x, z) already sorted by `sort_order`, for
+    the query points (xq, zq) (default: the same particles; then a particle is not its
+    own candidate). Indices refer to the sorted order; -1 pads."""
+    same = xq is None
+    xq, zq = (x, z) if same else (xq, zq)
+    cx, cz = grid.cell_xz(jax.lax.stop_gradient(x), jax.lax.stop_gradient(z))
+    counts = jnp.zeros(grid.n_cells, jnp.int32).at[cx * grid.ncz + cz].add(1)
+    ends = jnp.cumsum(counts)
+    starts = ends - counts
+    qx, qz = grid.cell_xz(jax.lax.stop_gradient(xq), jax.lax.stop_gradient(zq))
+    lo_z, hi_z = jnp.maximum(qz - 1, 0), jnp.minimum(qz + 1, grid.ncz - 1)
+    window = jnp.arange(grid.width, dtype=jnp.int32)
+    blocks, longest = [], jnp.zeros((), jnp.int32)
+    for d in (-1, 0, 1):
+        col = qx + d
+        inside = (col >= 0) & (col < grid.ncx)
+        colc = jnp.clip(col, 0, grid.ncx - 1)
+        first = starts[colc * grid.ncz + lo_z]
+        last = ends[colc * grid.ncz + hi_z]
+        run = jnp.where(inside, last - first, 0)
+        longest = jnp.maximum(longest, jnp.max(run))
+        idx = first[:, None] + window[None, :]
+        ok = inside[:, None] & (idx < last[:, None])
+        blocks.append(jnp.where(ok, idx, -1))
+    index = jnp.concatenate(blocks, axis=1)
+    if same:
+        index = jnp.where(index == jnp.arange(x.shape[0], dtype=jnp.int32)[:, None], -1, index)
+    return Neighbours(index=index, occupancy=longest)
+
+
+def brute_force_pairs(x, z, support) -> set:
+    """All pairs (i, j), i != j, with r < support, by an O(n^2) search (numpy; tests)."""
+    x, z = np.asarray(x, np.float64), np.asarray(z, np.float64)
+    r2 = (x[:, None] - x[None, :]) ** 2 + (z[:, None] - z[None, :]) ** 2
+    i, j = np.nonzero((r2 < support * support) & ~np.eye(len(x), dtype=bool))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def candidate_pairs(nb: Neighbours, x, z, support) -> set:
+    """The pairs (i, j) the candidates hold with r < support (numpy; tests)."""
+    idx = np.asarray(nb.index)
+    x, z = np.asarray(x, np.float64), np.asarray(z, np.float64)
+    i = np.repeat(np.arange(idx.shape[0]), idx.shape[1])
+    j = idx.ravel()
+    keep = j >= 0
+    i, j = i[keep], j[keep]
+    r2 = (x[i] - x[j]) ** 2 + (z[i] - z[j]) ** 2
+    keep = (r2 < support * support) & (i != j)
+    return set(zip(i[keep].tolist(), j[keep].tolist()))

@@ -1,0 +1,261 @@
+r"""The particle solver: one step of weakly compressible SPH with the box (PHYSICS.md).
+
+Order of one step (named scopes):
+
+1. `neighbours`: water particles sorted by cell (side 2h) and the candidate windows
+   built (neighbours.py), for the water and for the boundary particles (walls and box,
+   kept apart, unsorted: they look their water neighbours up in the same cells); the
+   water stays in the sorted order, so the gathers read nearly contiguous memory.
+2. `pair_sums`: momentum and viscosity (water-water), the repellent forces (boundary-
+   water) (forces.py); the fluid force on the box is the reaction summed over its
+   particles.
+3. `body`: dynamic equilibrium through body.py (friction, smooth stop), or the prescribed
+   trajectory. The fluid force depends on positions only, so it is known before W' and
+   the coupling is explicit: an acoustic time step resolves the added-mass response.
+4. `integrate`: symplectic Euler, in both pairs (x, v) and (rho, v):
+   $v^{n+1} = v^n + \Delta t\, a(x^n, \rho^n, v^n)$, $x^{n+1} = x^n + \Delta t\, v^{n+1}$,
+   $\rho^{n+1} = \rho^n + \Delta t\, \dot\rho(x^n, v^{n+1})$ (a second, cheaper pass);
+   box particles are moved rigidly to Z'. Why the second pass: with the density rate of
+   the old velocities, the (rho, v) pair is forward Euler, which amplifies the shortest
+   sound waves (wavelength 2 dp, omega dt = 0.74 at CFL 0.2) by 1 + (omega dt)^2 / 2 a
+   step; measured: still water blew up within 0.03 s. Symplectic Euler is stable for
+   omega dt < 2.
+
+Scheme constants (the paper gives none, PHYSICS.md): h = 1.3 dp (plan.H_OVER_DP; the
+lattice sum of V W is 1.050 for the Johnson kernel there, whose cusp at r = 0 keeps it
+above 1.01 below h = 2.2 dp at 3x the cost, and 1.0105 for Wendland C2; the sum enters
+no equation of motion, the density comes from continuity; at 1.4 dp still water
+settled worse: mean pressure 14% high, against 0.2% for the bottom load at 1.3 dp);
+c0 = 10 u_max (Mach <= 0.1, plan); repellent range r0 = dp and strength D = u_max^2
+(Monaghan's 5 g H is of the same order, and it holds a stagnation pressure rho u_max^2
+within about 10% compression of r0); dt <= 0.2 h / (c0 + u_max) (acoustic CFL) and
+dt <= 0.25 sqrt(h / g) (plan), with the force limit dt <= 0.25 sqrt(h / |a|_max) checked
+at run time by a guard.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
+from ..errors import SceneError
+from ..scene import RHO_WATER, G
+from ..solver import Observation
+from .forces import Constants, Rates, boundary_sums, continuity, pressure, water_sums
+from .kernels import line_kernel
+from .neighbours import CellGrid, candidates, sort_order
+from .particles import BOX, FLUID, initial_particles, tait_b
+from .trajectory import Trajectory
+
+WINDOW_SAFETY = 1.6  # candidate window over the longest cell run of the initial water
+WINDOW_MULTIPLE = 8
+MACH_LIMIT = 0.3  # guard: the Tait model's compressibility error grows as Mach^2
+DENSITY_LIMIT = 0.1  # guard: |rho / rho0 - 1|
+
+
+class SphState(eqx.Module):
+    """t [s] = n dt (n: steps taken, so t carries no round-off drift).
+    Water, sorted by cell: x, z [m], u, w [m/s], rho [kg m^-3], mass [kg/m], pid (the
+    initial index). Boundary (walls, then box; fixed order): bx, bz [m].
+    body; forces (fluid, friction, contact, normal) [N/m] of the last step; occupancy
+    (longest neighbour run met so far); a_max (largest water acceleration so far [m/s^2])."""
+
+    t: jax.Array
+    n: jax.Array
+    x: jax.Array
+    z: jax.Array
+    u: jax.Array
+    w: jax.Array
+    rho: jax.Array
+    mass: jax.Array
+    pid: jax.Array
+    bx: jax.Array
+    bz: jax.Array
+    body: BodyState
+    forces: jax.Array
+    occupancy: jax.Array
+    a_max: jax.Array
+
+
+_WATER = ("x", "z", "u", "w", "rho", "mass", "pid")
+
+
+def _permute(s: SphState, order) -> SphState:
+    return eqx.tree_at(lambda q: [getattr(q, n) for n in _WATER], s, [getattr(s, n)[order] for n in _WATER])
+
+
+def longest_run(grid: CellGrid, x, z) -> int:
+    """The longest 3-cell run of the particles at (x, z) (numpy; sizes the window)."""
+    cx = np.clip(np.floor((x - grid.x0) / grid.size).astype(int), 0, grid.ncx - 1)
+    cz = np.clip(np.floor((z - grid.z0) / grid.size).astype(int), 0, grid.ncz - 1)
+    counts = np.zeros((grid.ncx, grid.ncz + 2), int)
+    np.add.at(counts, (cx, cz + 1), 1)
+    runs = counts[:, :-2] + counts[:, 1:-1] + counts[:, 2:]
+    return int(runs.max())
+
+
+class SphSolver:
+    name = "sph"
+
+    def __init__(self, scene, plan, trajectory: Trajectory | None = None):
+        self.scene, self.plan = scene, plan
+        dp, h = plan.dp, plan.h
+        self.box = scene.box
+        self.motion = plan.box_motion
+        if self.box is not None and self.motion == "prescribed" and trajectory is None:
+            raise SceneError("trajectory", None, "a time,z table (CSV or results file) for box_motion = 'prescribed'")
+        self.trajectory = trajectory
+        self.level = scene.water.depth if scene.water.column is None else scene.water.column.height
+        self.particles = p = initial_particles(scene, plan.length, plan.height, dp, plan.c0)
+        self.k = Constants(h=h, c0=plan.c0, B=tait_b(plan.c0), D=plan.u_max**2, r0=dp, spacing=0.5 * dp,
+                           kernel=plan.sph_kernel, delta=plan.density_diffusion)
+        support = 2.0 * h
+        base = CellGrid.covering(-support, plan.length + support, -support, 2.0 * plan.height + support, support, 1)
+        water = p.kind == FLUID
+        run0 = longest_run(base, p.x[water], p.z[water])
+        width = WINDOW_MULTIPLE * int(np.ceil(WINDOW_SAFETY * run0 / WINDOW_MULTIPLE))
+        self.grid = CellGrid(base.x0, base.z0, base.size, base.ncx, base.ncz, width)
+        self.water, self.boundary = water, ~water
+        self.on_box = jnp.asarray(p.kind[~water] == BOX)
+        self.bzrel = np.asarray(p.zrel[~water])
+        self.bnx, self.bnz = np.asarray(p.nx[~water]), np.asarray(p.nz[~water])
+        self.gauges_x = np.asarray(scene.gauges.x)
+        if self.box is not None:
+            self.model = BodyModel(length=self.box.length, height=self.box.height,
+                                   stop_length=plan.stop_length, friction_model=plan.friction_model)
+
+    @property
+    def n_particles(self) -> int:
+        return len(self.particles.x)
+
+    # -- state ---------------------------------------------------------------------
+    def init(self, params) -> SphState:
+        dt = self.plan.dtype
+        p, f, b = self.particles, self.water, self.boundary
+        z0 = params.depth + params.start if self.box is not None else jnp.asarray(0.0)
+        body = body_init(z0, dt)
+        if self.box is not None and self.motion == "prescribed":
+            body = body_init(self.trajectory.at(jnp.zeros((), dt))[0], dt)
+        n = int(f.sum())
+        s = SphState(t=jnp.zeros((), dt), n=jnp.zeros((), jnp.int32), x=jnp.asarray(p.x[f], dt),
+                     z=jnp.asarray(p.z[f], dt), u=jnp.zeros(n, dt), w=jnp.zeros(n, dt), rho=jnp.asarray(p.rho[f], dt),
+                     mass=jnp.asarray(p.mass[f], dt), pid=jnp.arange(n, dtype=jnp.int32),
+                     bx=jnp.asarray(p.x[b], dt), bz=self.boundary_z(body.z, jnp.asarray(p.z[b], dt)), body=body,
+                     forces=jnp.zeros(4, dt), occupancy=jnp.zeros((), jnp.int32), a_max=jnp.zeros((), dt))
+        return _permute(s, sort_order(self.grid, s.x, s.z))
+
+    def boundary_z(self, Z, bz):
+        """Walls where they are, box particles rigidly at Z + zrel."""
+        return jnp.where(self.on_box, Z + jnp.asarray(self.bzrel, bz.dtype), bz)
+
+    # -- one step ----------------------------------------------------------------------
+    def rates(self, s: SphState, params):
+        """Sorted state, water neighbours, boundary neighbours and the rates."""
+        with jax.named_scope("neighbours"):
+            s = _permute(s, sort_order(self.grid, s.x, s.z))
+            nb = candidates(self.grid, s.x, s.z)
+            nbb = candidates(self.grid, s.x, s.z, s.bx, s.bz)
+        with jax.named_scope("pair_sums"):
+            ax, az = water_sums(self.k, params.alpha, s.x, s.z, s.u, s.w, s.rho, s.mass, nb.index)
+            bx, bz = jnp.asarray(self.bnx, s.x.dtype), jnp.asarray(self.bnz, s.x.dtype)
+            wx, wz, fx, fz = boundary_sums(self.k, s.bx, s.bz, bx, bz, s.x, s.z, s.mass, nbb.index)
+        return s, nb, Rates(ax=ax + wx, az=az + wz, fx=fx, fz=fz)
+
+    def box_force(self, s: SphState, r: Rates, params) -> FluidForce:
+        fz = jnp.sum(jnp.where(self.on_box, r.fz, 0.0))
+        fx = -jnp.sum(jnp.where(self.on_box, r.fx, 0.0))  # positive pressing the box toward the wall
+        _, fx_hydro = still_water_forces(s.body.z, params.depth, self.model.length, self.model.height)
+        zero = jnp.zeros_like(fz)
+        return FluidForce(fz0=fz, fz1=zero, fx0=fx, fx1=zero, fx_hydro=fx_hydro)
+
+    def move_body(self, s: SphState, r: Rates, params, t_new):
+        if self.box is None:
+            return s.body, s.forces
+        force = self.box_force(s, r, params)
+        if self.motion == "prescribed":
+            z, w = self.trajectory.at(t_new)
+            b = s.body
+            below = z < self.plan.stop_length
+            body = BodyState(z=z.astype(b.z.dtype), w=w.astype(b.w.dtype),
+                             held=jnp.where(below, jnp.ones_like(b.held), b.held),
+                             t_stop=jnp.where(below & (b.held < 0.5), t_new, b.t_stop), z_min=jnp.minimum(b.z_min, z))
+            zero = jnp.zeros_like(force.fz0)
+            return body, jnp.stack([force.fz0, zero, zero, zero]).astype(s.forces.dtype)
+        body, f = body_step(s.body, force, params, self.model, self.plan.dt, t_new)
+        return body, jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
+
+    def step(self, s: SphState, params) -> SphState:
+        dt = self.plan.dt
+        n_new = s.n + 1
+        t_new = (n_new * dt).astype(s.t.dtype)
+        s, nb, r = self.rates(s, params)
+        with jax.named_scope("body"):
+            body, forces = self.move_body(s, r, params, t_new)
+        with jax.named_scope("integrate"):
+            u = s.u + dt * r.ax
+            w = s.w + dt * (r.az - G)
+            drho = continuity(self.k, s.x, s.z, u, w, s.rho, s.mass, nb.index)  # new velocities
+        a = jnp.max(jnp.sqrt(r.ax * r.ax + (r.az - G) ** 2))
+        return SphState(t=t_new, n=n_new, x=s.x + dt * u, z=s.z + dt * w, u=u, w=w, rho=s.rho + dt * drho,
+                        mass=s.mass, pid=s.pid, bx=s.bx, bz=self.boundary_z(body.z, s.bz), body=body, forces=forces,
+                        occupancy=jnp.maximum(s.occupancy, nb.occupancy), a_max=jnp.maximum(s.a_max, a))
+
+    # -- what the driver reads -----------------------------------------------------
+    def surface_height(self, s: SphState, x_at):
+        """Water depth at positions x_at [m]: the column integral of particle volume,
+        sum_a (m_a / rho_a) w(x - x_a), w the 1D Wendland kernel (kernels.py)."""
+        x_at = jnp.asarray(x_at, s.x.dtype)
+        return jnp.sum((s.mass / s.rho)[None, :] * line_kernel(x_at[:, None] - s.x[None, :], self.plan.h), axis=1)
+
+    def observe(self, s: SphState, params) -> Observation:
+        return Observation(
+            eta=self.surface_height(s, self.gauges_x) - self.level, z=s.body.z, w=s.body.w, forces=s.forces,
+            water_volume=jnp.sum(s.mass / s.rho),
+            diagnostics={"max_speed": self.max_speed(s), "density_error": self.density_error(s),
+                         "neighbour_run": s.occupancy.astype(s.x.dtype), "t_stop": s.body.t_stop},
+        )  # fmt: skip
+
+    def max_speed(self, s):
+        return jnp.sqrt(jnp.max(s.u * s.u + s.w * s.w))
+
+    def density_error(self, s):
+        return jnp.max(jnp.abs(s.rho / RHO_WATER - 1.0))
+
+    def escaped(self, s: SphState):
+        """Water particles beyond the wall-particle lines (through a wall)."""
+        off = 0.5 * self.plan.dp
+        out = (s.x < -off) | (s.x > self.plan.length + off) | (s.z < -off)
+        return jnp.sum(out).astype(s.x.dtype)
+
+    def inside_box(self, s: SphState):
+        """Water particles inside the box's particle envelope (the box was penetrated)."""
+        if self.box is None:
+            return jnp.zeros((), s.x.dtype)
+        d = 0.5 * self.plan.dp
+        zb = s.body.z
+        inside = (s.x < self.box.length - d) & (s.z > zb + d) & (s.z < zb + self.box.height - d)
+        return jnp.sum(inside).astype(s.x.dtype)
+
+    def guards(self, s: SphState, params) -> dict:
+        dt_force = 0.25 * jnp.sqrt(self.plan.h / jnp.maximum(s.a_max, 1e-12))
+        g = {
+            f"neighbour run (longest 3-cell run, cells of 2h = {self.grid.size:.4g} m)":
+                (s.occupancy.astype(s.x.dtype), float(self.grid.width)),
+            "water particles through a wall": (self.escaped(s), 0.0),
+            "Mach number max|v| / c0": (self.max_speed(s) / self.plan.c0, MACH_LIMIT),
+            "density deviation max|rho/rho0 - 1|": (self.density_error(s), DENSITY_LIMIT),
+            "time step over its force limit dt / (0.25 sqrt(h/|a|max))": (self.plan.dt / dt_force, 1.0),
+        }  # fmt: skip
+        if self.box is not None:
+            g["water particles inside the box"] = (self.inside_box(s), 0.0)
+            g["box penetration below the bottom [m]"] = (-s.body.z, 0.5 * self.plan.stop_length)
+        return g
+
+    def fields(self, s: SphState) -> dict:
+        """Water particles in their initial order: x, z, u, w [m, m/s], p [Pa]."""
+        order = jnp.argsort(s.pid)
+        pick = lambda a: np.asarray(a[order])
+        return {"x": pick(s.x), "z": pick(s.z), "u": pick(s.u), "w": pick(s.w), "p": pick(pressure(s.rho, self.k.B))}
