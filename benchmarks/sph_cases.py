@@ -18,6 +18,7 @@ import plungerjax as pj
 from plungerjax.gauges import leading_wave
 from plungerjax.scene import CASES
 from plungerjax.simulate import simulate
+from plungerjax.solver import get_solver
 
 PAPER = {"II": {"0.40": (0.40, 0.08), "0.85": (0.30, 0.07)}}  # the bounds on Case II
 
@@ -35,8 +36,8 @@ def one(case, resolution, t_end, precision, out):
         gauges[f"{x:.2f}"] = {"H_over_h": hh, "crest_time_s": tc, "arrival_s": ta}
     vol = np.asarray(result.diagnostics.water_volume)
     rec = {"case": CASES[case], "resolution": resolution, "precision": precision, "t_end": t_end,
-           "particles": len(result.fields["x"][0]) if result.fields else None, "steps": plan.n_steps,
-           "dt": plan.dt, "wall_s": wall, "particle_steps_per_s": None, "gauges": gauges,
+           "particles": get_solver("sph", scene, plan).n_particles, "steps": plan.n_steps,
+           "dt": plan.dt, "wall_s": wall, "gauges": gauges,
            "t_stop_s": float(result.body.t_stop), "volume_change": float(vol[-1] / vol[0] - 1)}
     if case in PAPER and resolution == "paper":
         rec["claims"] = {g: {"value": gauges[g]["H_over_h"], "target": v[0], "tolerance": v[1],

@@ -1,8 +1,9 @@
 """Speed of the SPH solver on Case II (L10H10P3) at the paper spacing (dp = 4 mm),
 float32 and float64 (issue: SPH solver item 6).
 
-Per precision: the particle count; compile time apart; particle-steps per second (median
-of repeats of a fixed window of steps from the state at t = 0.25 s, the box in the water);
+Per precision: the particle count (the default 2 s run's domain); compile time apart;
+particle-steps per second (median of repeats of a fixed window of steps from the state
+at t = 0.25 s, the box in the water);
 and the split of a step among the neighbour search (sort + candidate windows), the
 water-water momentum pass, the boundary-water pass and the continuity pass, each jitted
 alone on the same state (median of repeats). Per CPU-second figures divide by the cores
@@ -62,8 +63,8 @@ def stage_split(solver, s, params):
         "neighbour_search": median_call(jax.jit(search), s),
         "water_momentum": median_call(jax.jit(lambda s: water_sums(k, params.alpha, s.x, s.z, s.u, s.w, s.rho,
                                                                    s.mass, nb.index)), s2),
-        "boundary": median_call(jax.jit(lambda s: boundary_sums(k, s.bx, s.bz, bnx, bnz, s.x, s.z, s.mass,
-                                                                nbb.index)), s2),
+        "boundary": median_call(jax.jit(lambda s: boundary_sums(k, s.bx, s.bz, bnx, bnz, 0.0 * s.bz, s.x, s.z, s.u,
+                                                                s.w, s.mass, nbb.index)), s2),
         "continuity": median_call(jax.jit(lambda s: continuity(k, s.x, s.z, s.u, s.w, s.rho, s.mass, nb.index)), s2),
         "whole_step": median_call(jax.jit(lambda s: solver.step(s, params)), s),
     }
@@ -73,11 +74,12 @@ def stage_split(solver, s, params):
 
 def one_precision(precision, window, repeats):
     scene = pj.from_name("L10H10P3")
-    plan = pj.plan(scene, "sph", resolution="paper", precision=precision, t_end=0.25)
+    plan = pj.plan(scene, "sph", resolution="paper", precision=precision)  # the 2 s run's domain
     solver = get_solver("sph", scene, plan)
     params = scene.params().astype(plan.dtype)
+    warm = plan.replace(n_outputs=25, n_steps=25 * plan.steps_per_output, snapshot_outputs=())
     t0 = time.perf_counter()
-    state, _, _ = run(solver, params, plan, progress=False)
+    state, _, _ = run(solver, params, warm, progress=False)
     warmup_s = time.perf_counter() - t0
 
     @jax.jit
@@ -96,12 +98,52 @@ def one_precision(precision, window, repeats):
             "split_s": stage_split(solver, state, params)}
 
 
+def dam_break_like_pysph(window, repeats, dp=0.02):
+    """Ours on PySPH's dam_break_2d geometry (a 1 m x 2 m column in a 4 m x 4 m tank) at
+    its spacing, float32, from the release."""
+    from plungerjax import validation as v
+    from plungerjax.scene import Column
+
+    scene = v.tank(4.0, 0.0, height=4.0, gauges=(3.5,), column=Column(1.0, 2.0))
+    scene = scene.replace(run=scene.run.__class__(resolution="custom", dp=dp))
+    solver, plan, params = v.sph_setup(scene, 0.05, "custom", "float32")
+    state = solver.init(params)
+
+    @jax.jit
+    def advance(s, p):
+        return lax.fori_loop(0, window, lambda _, q: solver.step(q, p), s)
+
+    timing, _ = compile_and_time(advance, state, params, repeats=repeats)
+    n = solver.n_particles
+    return {"particles": n, "water_particles": int(state.x.shape[0]), "dp": dp, "dt": plan.dt, **timing,
+            "particle_steps_per_s": n * window / timing["median_s"]}
+
+
+def pysph(python, dx=0.02, tf=0.05, openmp=True):
+    """PySPH's dam break in its own interpreter (benchmarks/pysph_dambreak.py)."""
+    import json
+    import subprocess
+    from pathlib import Path
+
+    script = Path(__file__).with_name("pysph_dambreak.py")
+    args = [python, str(script), "--dx", str(dx), "--tf", str(tf)] + (["--openmp"] if openmp else [])
+    subprocess.run(args + ["--tf", "0.001"], check=True, capture_output=True)  # compiles, cached
+    done = subprocess.run(args, check=True, capture_output=True, text=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--window", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--pysph", metavar="PYTHON", help="PySPH's interpreter (its own venv): measure it too")
     a = ap.parse_args()
     out = {p: one_precision(p, a.window, a.repeats) for p in ("float32", "float64")}
+    out["dam_break_like_pysph"] = ours_db = dam_break_like_pysph(a.window, a.repeats)
+    if a.pysph:
+        out["pysph_dam_break"] = {mode: pysph(a.pysph, openmp=(mode == "openmp")) for mode in ("serial", "openmp")}
+        out["ratios_measured"] = {f"ours_over_pysph_{m}": ours_db["particle_steps_per_s"] / r["particle_steps_per_s"]
+                                  for m, r in out["pysph_dam_break"].items()}
     ours = out["float32"]["particle_steps_per_cpu_s"]
     out["ratios"] = {"float64_over_float32_time": out["float64"]["median_s"] / out["float32"]["median_s"],
                      **{f"ours_over_{k}": ours / v for k, v in REFERENCE.items()}}

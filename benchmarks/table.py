@@ -32,8 +32,9 @@ def speed_table(d) -> list[str]:
     return rows
 
 
-def validation_table(d) -> list[str]:
-    rows = [f"Grid solver validation at the {d['resolution']} grid, float64 (`benchmarks/grid_validation.py`):", "",
+def validation_table(d, title="Grid solver validation at the {res} grid, float64 (`benchmarks/grid_validation.py`):"
+                     ) -> list[str]:
+    rows = [title.format(res=d["resolution"]), "",
             "| case | metric | value | claim | holds |", "|---|---|---|---|---|"]
     for name, case in d["cases"].items():
         for metric, c in case["claims"].items():
@@ -42,9 +43,58 @@ def validation_table(d) -> list[str]:
     return rows
 
 
+def sph_speed_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"SPH speed, Case II at dp = 4 mm ({m['device']}, {m['cpu_count']} cores, jax {m['jax']}, "
+            f"{m['date'][:10]}; `benchmarks/sph_speed.py`):", "",
+            "| precision | particles | dt [s] | particle-steps / s | per CPU-second | wall s / simulated s | compile [s] "
+            "| neighbours | water momentum | boundary | continuity | whole step [ms] |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for p in ("float32", "float64"):
+        r = d[p]
+        s = r["split_s"]
+        rows.append(f"| {p} | {r['particles']} | {r['dt']:.2e} | {r['particle_steps_per_s']:.3g} "
+                    f"| {r['particle_steps_per_cpu_s']:.3g} | {r['wall_s_per_sim_s']:.0f} | {r['compile_s']:.1f} "
+                    + " ".join(f"| {1e3 * s[k]:.1f} ms" for k in ("neighbour_search", "water_momentum", "boundary",
+                                                                 "continuity"))
+                    + f" | {1e3 * s['whole_step']:.1f} |")
+    q = d["ratios"]
+    rows += ["", f"float64 / float32 time: {q['float64_over_float32_time']:.2f}. Per CPU-second (float32) against the "
+             f"issue's reference points: {q['ours_over_pysph']:.2f}x PySPH (2.0e5), {q['ours_over_jax_sph']:.2f}x "
+             f"jax-sph (1e5), {q['ours_over_dualsphysics_cpu']:.2f}x DualSPHysics 5.4 CPU (1.3e6)."]
+    if "pysph_dam_break" in d:
+        o, p = d["dam_break_like_pysph"], d["pysph_dam_break"]
+        rows += ["", f"Measured here on PySPH's own 2D dam break (1 m x 2 m column, 4 m tank): ours {o['particles']} "
+                 f"particles, dt {o['dt']:.2e} s, {o['particle_steps_per_s']:.3g} particle-steps/s (float32, 2 cores); "
+                 f"PySPH {p['serial']['pysph']} WCSPH, {p['serial']['particles']} particles (its predictor-corrector "
+                 f"evaluates forces twice a step): {p['serial']['particle_steps_per_s']:.3g} serial, "
+                 f"{p['openmp']['particle_steps_per_s']:.3g} with OpenMP on 2 cores. Ours / PySPH: "
+                 f"{d['ratios_measured']['ours_over_pysph_serial']:.2f} (serial), "
+                 f"{d['ratios_measured']['ours_over_pysph_openmp']:.2f} (OpenMP)."]
+    return rows
+
+
+def sph_cases_table(d) -> list[str]:
+    rows = ["SPH, the paper's cases (`benchmarks/sph_cases.py`; leading crest above the SWL over h):", "",
+            "| case | resolution | precision | t_end [s] | H/h at 0.40 m | crest time | H/h at 0.85 m | crest time "
+            "| stop [s] | wall [s] | claim holds |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in d["cases"].values():
+        g = r["gauges"]
+        ok = ", ".join(f"{k}: {'yes' if c['holds'] else '**no**'}" for k, c in r.get("claims", {}).items()) or "-"
+        rows.append(f"| {r['case']} | {r['resolution']} | {r['precision']} | {r['t_end']} "
+                    f"| {g['0.40']['H_over_h']:.3f} | {g['0.40']['crest_time_s']:.2f} "
+                    f"| {g['0.85']['H_over_h']:.3f} | {g['0.85']['crest_time_s']:.2f} | {r['t_stop_s']:.3f} "
+                    f"| {r['wall_s']:.0f} | {ok} |")
+    return rows
+
+
 def tables() -> str:
     out = []
-    for name, fn in (("grid_speed", speed_table), ("grid_validation", validation_table)):
+    sph_validation = lambda d: validation_table(  # noqa: E731
+        d, "SPH validation at {res} spacing, float64 (`benchmarks/sph_validation.py`):")
+    for name, fn in (("grid_speed", speed_table), ("grid_validation", validation_table), ("sph_speed", sph_speed_table),
+                     ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
+                     ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]

@@ -157,8 +157,9 @@ def test_dam_break_front_against_martin_moyce(n2, shared_data):
 
 RESIDUAL_XFAIL = pytest.mark.xfail(strict=True, reason="a film of water clings to the end wall above the "
                                    "collapsing column (held by negative pressure, WCSPH's tensile instability): "
-                                   "max error 0.053 (n^2 = 1) and 0.144 (n^2 = 2) at tau ~ 2.4; Monaghan's (2000) "
-                                   "artificial pressure (eps = 0.2) brings n^2 = 2 to 0.079 but the front to 4.7%")
+                                   "max error 0.052 (n^2 = 1) and 0.155 (n^2 = 2) at tau ~ 2.4; Monaghan's (2000) "
+                                   "artificial pressure (eps = 0.2) brought n^2 = 2 to 0.079 but the front to 4.7% "
+                                   "(measured before the wall dashpot); delta-SPH and Wendland are worse (0.11-0.23)")
 
 
 @pytest.mark.parametrize("n2", [pytest.param(1, marks=RESIDUAL_XFAIL), pytest.param(2, marks=RESIDUAL_XFAIL)])
@@ -273,3 +274,15 @@ def test_a_clustered_start_overflows_the_window_and_the_run_says_so():
     solver.init = lambda p: squeezed
     with pytest.raises(SimulationDiverged, match="neighbour run"):
         run(solver, params, plan, progress=False)
+
+
+def test_an_interrupted_run_resumes_to_identical_results(tmp_path):
+    scene = v.tank(0.2, 0.05, height=0.1, gauges=(0.1,))
+    solver, plan, params = v.sph_setup(scene, 0.06, chunk_outputs=2)
+    ck = tmp_path / "ck.h5"
+    s_full, o_full, _ = run(solver, params, plan, progress=False)
+    with pytest.raises(KeyboardInterrupt):
+        run(solver, params, plan, progress=False, checkpoint_path=ck, checkpoint_every=1, stop_after_chunks=1)
+    s2, o2, _ = run(solver, params, plan, progress=False, checkpoint_path=ck, checkpoint_every=1, resume=True)
+    assert np.array_equal(np.asarray(o_full.eta), np.asarray(o2.eta))
+    assert np.array_equal(np.asarray(s_full.x), np.asarray(s2.x))

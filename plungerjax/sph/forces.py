@@ -27,7 +27,12 @@ carried boundary candidates it almost never has.
   particles are in range: measured, the dam-break water at the wall drained too slowly
   (residual height error 0.14 for n^2 = 2 with it). The reaction on boundary particle b
   is $-m_a f_{ab}$; summed over the box particles it is the fluid force on the box (box
-  particles carry no pressure, so this is the whole pressure force). The box's two
+  particles carry no pressure, so this is the whole pressure force). A normal dashpot
+  $-c\,(1 - y/r_0)\,P(t)\,(v_{ab}\cdot n_b)\, n_b$, $c = \sqrt{8 D}/r_0$ (the contact's own
+  frequency), makes the contact inelastic in the normal direction only (still free
+  slip): without it, water trapped in the one-particle gap under the held box rattled
+  between the floor and the box at 0.8 m/s and blew up Case II at t = 0.82 s (paper
+  spacing). The box's two
   convex corners carry particles with the central law (force along r_ab): with normal
   forces only, water slipped past the corner between the two faces' ranges and met a
   face from behind (measured: Case II blew up at t = 0.49 s, coarse).
@@ -84,6 +89,7 @@ def sound_speed(rho, c0, rho0=RHO_WATER):
     return c0 * (rho / rho0) ** (0.5 * (GAMMA - 1.0))
 
 
+WALL_DAMPING = 1.0  # dashpot of the repellent contact, in units of sqrt(8 D) / r0
 Y_MIN = 0.2  # the repellent law is evaluated at y >= Y_MIN r0 (behind that: escaped, a guard)
 
 
@@ -160,13 +166,31 @@ def continuity(k: Constants, x, z, u, w, rho, mass, index):
     return jnp.sum(drho, axis=1)
 
 
-def boundary_sums(k: Constants, bx, bz, bnx, bnz, x, z, mass, index):
-    """Repellent forces between boundary particles (bx, bz, normals) and the water
-    (sorted x, z; `index`: each boundary particle's water candidates): the water's
-    acceleration (a_x, a_z) [m s^-2] and the force on each boundary particle (f_x, f_z)
-    [N m^-1]."""
+def wall_damping(k: Constants, dx, dz, du, dw, nx, nz, near):
+    """Normal dashpot of the repellent contact (module docstring): acceleration
+    -c (1 - y/r0) P(t) (v_ab . n) n of water at offset (dx, dz), relative velocity
+    (du, dw) from a boundary particle with normal (nx, nz) (0 for corners: along r)."""
+    corner = (nx == 0.0) & (nz == 0.0)
+    r = jnp.sqrt(jnp.where(near, dx * dx + dz * dz, 1.0))
+    ex, ez = jnp.where(corner, dx / r, nx), jnp.where(corner, dz / r, nz)
+    y = jnp.where(corner, r, dx * nx + dz * nz)
+    tx, tz = dx - y * ex, dz - y * ez
+    weight = jnp.where(corner, 1.0, along_wall(tx * tx + tz * tz, k.spacing))
+    c = WALL_DAMPING * math.sqrt(8.0 * k.D) / k.r0  # the contact's own frequency
+    f = jnp.where(near & (y < k.r0), -c * jnp.clip(1.0 - y / k.r0, 0.0, 1.0) * weight * (du * ex + dw * ez), 0.0)
+    return f * ex, f * ez
+
+
+def boundary_sums(k: Constants, bx, bz, bnx, bnz, bw, x, z, u, w, mass, index):
+    """Repellent forces between boundary particles (bx, bz, normals, vertical velocity bw)
+    and the water (sorted x, z, u, w; `index`: each boundary particle's water
+    candidates): the water's acceleration (a_x, a_z) [m s^-2] and the force on each
+    boundary particle (f_x, f_z) [N m^-1]."""
     j, dx, dz, r2s, near = _geometry(k, x, z, bx, bz, index, math.sqrt(k.r0 * k.r0 + k.spacing * k.spacing))
-    fx, fz = wall_force(k, -dx, -dz, bnx[:, None], bnz[:, None], near)  # on water j, per unit mass
+    nx, nz = bnx[:, None], bnz[:, None]
+    fx, fz = wall_force(k, -dx, -dz, nx, nz, near)  # on water j, per unit mass
+    gx, gz = wall_damping(k, -dx, -dz, u[j], w[j] - bw[:, None], nx, nz, near)
+    fx, fz = fx + gx, fz + gz
     m = mass[j]
     n = x.shape[0]
     ax = jnp.zeros(n, x.dtype).at[j].add(jnp.where(near, fx, 0.0))

@@ -1,10 +1,14 @@
 """Neighbours by sorting (DESIGN.md, choice 4).
 
-Particles are binned into square cells of side 2h (the kernel support), cell index
-c = cx * ncz + cz (x-major), and sorted by it. The 3x3 cells around a particle then
-form three contiguous runs of the sorted order, one per cell column cx-1, cx, cx+1, each
-spanning the rows cz-1..cz+1. Each run is read through a static window of `width`
-candidates (padded, masked); pairs at r >= 2h are masked later by the kernel.
+Particles are binned into square cells of side 2h / reach (2h the kernel support), cell
+index c = cx * ncz + cz (x-major), and sorted by it. The (2 reach + 1)^2 cells around a
+particle then form 2 reach + 1 contiguous runs of the sorted order, one per cell column
+cx - reach .. cx + reach, each spanning the rows cz - reach .. cz + reach. Each run is
+read through a static window of `width` candidates (padded, masked); pairs at r >= 2h
+are masked later by the kernel. Reach 1 (cells of 2h, 3 runs) is the default. Reach 2
+(cells of h, 5 runs) was predicted to read a third fewer candidates; measured, it reads
+as many (5 x 24 against 3 x 40 at Case II, paper spacing: a cell of h = 1.3 dp holds up
+to two lattice columns) and a step cost 20.9 ms against 18.2 ms.
 
 Overflow: a run longer than the window would silently drop pairs. `Neighbours.occupancy`
 is the longest run (max over particles and columns); the solver records its running
@@ -27,7 +31,9 @@ import numpy as np
 
 @dataclass(frozen=True)
 class CellGrid:
-    """Static cell layout: origin (x0, z0) [m], cell side [m], counts, window width."""
+    """Static cell layout: origin (x0, z0) [m], cell side [m], counts, window width, and
+    reach: the support spans `reach` cells (cell side = support / reach), so the
+    neighbourhood is 2 reach + 1 columns of 2 reach + 1 cells."""
 
     x0: float
     z0: float
@@ -35,13 +41,15 @@ class CellGrid:
     ncx: int
     ncz: int
     width: int
+    reach: int = 1
 
     @classmethod
-    def covering(cls, x_min, x_max, z_min, z_max, support, width) -> CellGrid:
-        """Cells of side `support` (2h) covering the box [x_min, x_max] x [z_min, z_max]."""
-        ncx = max(3, math.ceil((x_max - x_min) / support) + 1)
-        ncz = max(3, math.ceil((z_max - z_min) / support) + 1)
-        return cls(x0=x_min, z0=z_min, size=support, ncx=ncx, ncz=ncz, width=int(width))
+    def covering(cls, x_min, x_max, z_min, z_max, support, width, reach=1) -> CellGrid:
+        """Cells of side support / reach covering the box [x_min, x_max] x [z_min, z_max]."""
+        size = support / reach
+        ncx = max(2 * reach + 1, math.ceil((x_max - x_min) / size) + 1)
+        ncz = max(2 * reach + 1, math.ceil((z_max - z_min) / size) + 1)
+        return cls(x0=x_min, z0=z_min, size=size, ncx=ncx, ncz=ncz, width=int(width), reach=int(reach))
 
     @property
     def n_cells(self) -> int:
@@ -79,10 +87,11 @@ def candidates(grid: CellGrid, x, z, xq=None, zq=None) -> Neighbours:
     ends = jnp.cumsum(counts)
     starts = ends - counts
     qx, qz = grid.cell_xz(jax.lax.stop_gradient(xq), jax.lax.stop_gradient(zq))
-    lo_z, hi_z = jnp.maximum(qz - 1, 0), jnp.minimum(qz + 1, grid.ncz - 1)
+    r = grid.reach
+    lo_z, hi_z = jnp.maximum(qz - r, 0), jnp.minimum(qz + r, grid.ncz - 1)
     window = jnp.arange(grid.width, dtype=jnp.int32)
     blocks, longest = [], jnp.zeros((), jnp.int32)
-    for d in (-1, 0, 1):
+    for d in range(-r, r + 1):
         col = qx + d
         inside = (col >= 0) & (col < grid.ncx)
         colc = jnp.clip(col, 0, grid.ncx - 1)

@@ -52,6 +52,7 @@ from .trajectory import Trajectory
 
 WINDOW_SAFETY = 1.6  # candidate window over the longest cell run of the initial water
 WINDOW_MULTIPLE = 8
+NEIGHBOUR_REACH = 1  # cells of 2h, 3 x 3 (neighbours.py: reach 2 measured no faster)
 MACH_LIMIT = 0.3  # guard: the Tait model's compressibility error grows as Mach^2
 DENSITY_LIMIT = 0.1  # guard: |rho / rho0 - 1|
 
@@ -88,12 +89,14 @@ def _permute(s: SphState, order) -> SphState:
 
 
 def longest_run(grid: CellGrid, x, z) -> int:
-    """The longest 3-cell run of the particles at (x, z) (numpy; sizes the window)."""
+    """The longest run (2 reach + 1 cells of a column) of the particles at (x, z)
+    (numpy; sizes the window)."""
     cx = np.clip(np.floor((x - grid.x0) / grid.size).astype(int), 0, grid.ncx - 1)
     cz = np.clip(np.floor((z - grid.z0) / grid.size).astype(int), 0, grid.ncz - 1)
-    counts = np.zeros((grid.ncx, grid.ncz + 2), int)
-    np.add.at(counts, (cx, cz + 1), 1)
-    runs = counts[:, :-2] + counts[:, 1:-1] + counts[:, 2:]
+    r = grid.reach
+    counts = np.zeros((grid.ncx, grid.ncz + 2 * r), int)
+    np.add.at(counts, (cx, cz + r), 1)
+    runs = sum(counts[:, k:k + grid.ncz] for k in range(2 * r + 1))
     return int(runs.max())
 
 
@@ -113,11 +116,12 @@ class SphSolver:
         self.k = Constants(h=h, c0=plan.c0, B=tait_b(plan.c0), D=plan.u_max**2, r0=dp, spacing=0.5 * dp,
                            kernel=plan.sph_kernel, delta=plan.density_diffusion)
         support = 2.0 * h
-        base = CellGrid.covering(-support, plan.length + support, -support, 2.0 * plan.height + support, support, 1)
+        base = CellGrid.covering(-support, plan.length + support, -support, 2.0 * plan.height + support, support, 1,
+                                 reach=NEIGHBOUR_REACH)
         water = p.kind == FLUID
         run0 = longest_run(base, p.x[water], p.z[water])
         width = WINDOW_MULTIPLE * int(np.ceil(WINDOW_SAFETY * run0 / WINDOW_MULTIPLE))
-        self.grid = CellGrid(base.x0, base.z0, base.size, base.ncx, base.ncz, width)
+        self.grid = CellGrid(base.x0, base.z0, base.size, base.ncx, base.ncz, width, base.reach)
         self.water, self.boundary = water, ~water
         self.on_box = jnp.asarray(p.kind[~water] == BOX)
         self.bzrel = np.asarray(p.zrel[~water])
@@ -161,7 +165,8 @@ class SphSolver:
         with jax.named_scope("pair_sums"):
             ax, az = water_sums(self.k, params.alpha, s.x, s.z, s.u, s.w, s.rho, s.mass, nb.index)
             bx, bz = jnp.asarray(self.bnx, s.x.dtype), jnp.asarray(self.bnz, s.x.dtype)
-            wx, wz, fx, fz = boundary_sums(self.k, s.bx, s.bz, bx, bz, s.x, s.z, s.mass, nbb.index)
+            bw = jnp.where(self.on_box, s.body.w, 0.0).astype(s.x.dtype)
+            wx, wz, fx, fz = boundary_sums(self.k, s.bx, s.bz, bx, bz, bw, s.x, s.z, s.u, s.w, s.mass, nbb.index)
         return s, nb, Rates(ax=ax + wx, az=az + wz, fx=fx, fz=fz)
 
     def box_force(self, s: SphState, r: Rates, params) -> FluidForce:
@@ -242,7 +247,7 @@ class SphSolver:
     def guards(self, s: SphState, params) -> dict:
         dt_force = 0.25 * jnp.sqrt(self.plan.h / jnp.maximum(s.a_max, 1e-12))
         g = {
-            f"neighbour run (longest 3-cell run, cells of 2h = {self.grid.size:.4g} m)":
+            f"neighbour run (longest {2 * self.grid.reach + 1}-cell run, cells of {self.grid.size:.4g} m)":
                 (s.occupancy.astype(s.x.dtype), float(self.grid.width)),
             "water particles through a wall": (self.escaped(s), 0.0),
             "Mach number max|v| / c0": (self.max_speed(s) / self.plan.c0, MACH_LIMIT),
