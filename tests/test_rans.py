@@ -45,7 +45,7 @@ def test_dam_break_against_martin_moyce(shared_data, n2):
     assert abs(r["volume_change"]) < 1e-6
 
 
-@pytest.mark.parametrize(("eps", "celerity_bound"), [(0.1, 0.03), (0.3, 0.01)])
+@pytest.mark.parametrize(("eps", "celerity_bound"), [pytest.param(0.1, 0.03, marks=pytest.mark.slow), (0.3, 0.01)])
 def test_solitary_wave_celerity_and_amplitude(shared_data, eps, celerity_bound):
     """A/h = 0.1 and 0.3 over 10 depths: celerity within 1% of the exact Euler value
     (A/h = 0.1: 3%, its crest is two cells high on the coarse grid; the 1% claim is

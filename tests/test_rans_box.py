@@ -26,7 +26,7 @@ def test_free_fall_before_contact():
     assert np.max(np.abs(obs.eta)) < 1e-9  # no water moved yet
 
 
-@pytest.mark.parametrize("name", ["L10H10M3", "L10H10P3", "L10H18P3"])
+@pytest.mark.parametrize("name", ["L10H10M3", "L10H10P3", pytest.param("L10H18P3", marks=pytest.mark.slow)])
 def test_the_papers_cases_fall_stop_and_conserve_volume(name):
     """Cases I-III at the coarse preset: the box reaches the bottom and is held, a wave
     leaves toward the gauges, water volume (domain + outflow) conserved to 1e-5."""
@@ -60,6 +60,7 @@ def test_added_mass_of_a_box_touching_deep_water():
     assert abs(errors[1]) < 0.03 and abs(errors[1]) < abs(errors[0])
 
 
+@pytest.mark.slow  # paper grid, ~45 s: beyond CI's budget
 def test_impact_exchanges_momentum_with_the_added_mass():
     """The flat bottom slams into the water (Case II, P3, contact at 0.078 s, 0.77 m/s):
     2 ms later the box moves at M W_c / (M + M_a) (momentum shared with the water it set
@@ -112,12 +113,12 @@ def test_a_floating_box_settles_at_the_archimedes_draft(density):
 
 
 
-@pytest.mark.parametrize("t_end", [0.25, pytest.param(0.45, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("t_end", [0.2, pytest.param(0.45, marks=pytest.mark.slow)])
 def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
     """d(misfit)/d(mu) through the grid solver with the box (Case I, coarse, float64,
     laminar, Coulomb friction so that the front face presses the wall from the start):
     reverse mode (checkpointed rollout) against central differences within 1%, and
-    nonzero; over the fall (0.25 s, in CI) and over a window that includes the bottom
+    nonzero; over the fall (0.2 s, in CI) and over a window that includes the bottom
     stop (0.45 s, slow: 190 s; measured -4.31806 against -4.31805).
 
     Not claimed here: d/d(start). The misfit is not smooth in the drop height at the

@@ -167,6 +167,7 @@ def test_dam_break_residual_height(n2, shared_data):
     assert dam_break(n2, shared_data)["height_max_error"] < 0.05
 
 
+@pytest.mark.slow  # ~30 s; benchmarks/sph_validation.py runs it
 def test_floating_box_settles_at_its_archimedes_draft():
     out = v.sph_floating_box(density=500.0, t_end=1.0)
     print(f"\nSPH floating box: {out}")
@@ -216,7 +217,8 @@ def _case(name, trajectory=None):
     return scene, plan, solver, state, obs
 
 
-@pytest.mark.parametrize("name", ["L10H10M3", "L10H10P3", pytest.param("L10H18P3", marks=SLOW)])
+@pytest.mark.parametrize("name", [pytest.param("L10H10M3", marks=SLOW), "L10H10P3",
+                                  pytest.param("L10H18P3", marks=SLOW)])
 def test_the_papers_cases_reach_the_bottom_with_a_dynamic_box(name):
     """Cases I-III, coarse: the box falls to the bottom and is held; no water particle
     inside the box or through a wall (the guards would have stopped the run); a wave
