@@ -58,3 +58,14 @@ def holds(x, bound, kind) -> bool:
     (|x - 1| < bound), '>' or '>='."""
     return bool({"abs<": abs(x) < bound, "abs<=": abs(x) <= bound, "abs-1<": abs(x - 1) < bound,
                  ">": x > bound, ">=": x >= bound}[kind])
+
+
+def median_call(fn, *args, repeats=7):
+    """Median seconds of `repeats` calls of fn(*args), after one call that compiles."""
+    block(fn(*args))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        block(fn(*args))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)

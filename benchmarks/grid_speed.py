@@ -14,7 +14,6 @@ float64 over float32 (same process).
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
 import jax
@@ -22,7 +21,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import block, compile_and_time, write  # noqa: E402
+from _common import compile_and_time, median_call, write  # noqa: E402
 from jax import lax  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
@@ -30,16 +29,6 @@ from plungerjax.rans.momentum import advection  # noqa: E402
 from plungerjax.rans.solver import _advect  # noqa: E402
 from plungerjax.simulate import run  # noqa: E402
 from plungerjax.solver import get_solver  # noqa: E402
-
-
-def median_call(fn, *args, repeats=7):
-    block(fn(*args))
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        block(fn(*args))
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def stage_split(solver, s, params):

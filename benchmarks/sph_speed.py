@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import time
 
 import jax
@@ -26,7 +25,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
-from _common import block, compile_and_time, write
+from _common import compile_and_time, median_call, write
 from jax import lax
 
 import plungerjax as pj
@@ -36,16 +35,6 @@ from plungerjax.sph.forces import boundary_sums, continuity, water_sums
 from plungerjax.sph.neighbours import candidates, sort_order
 
 REFERENCE = {"pysph": 2.0e5, "jax_sph": 1.0e5, "dualsphysics_cpu": 1.3e6}  # per CPU-second (the issue)
-
-
-def median_call(fn, *args, repeats=7):
-    block(fn(*args))
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        block(fn(*args))
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def stage_split(solver, s, params):

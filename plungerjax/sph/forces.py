@@ -108,16 +108,23 @@ def along_wall(t2, spacing):
     return jnp.where(t < spacing, 0.5 * (1.0 + jnp.cos(jnp.pi * t / spacing)), 0.0)
 
 
+def _contact(k: Constants, dx, dz, nx, nz, mask):
+    """Direction (ex, ez) of a boundary contact, normal distance y and tangential weight
+    P(t) for water at offset (dx, dz) from a boundary particle with normal (nx, nz)
+    (a corner particle, normal 0: along the offset, weight 1)."""
+    corner = (nx == 0.0) & (nz == 0.0)
+    r = jnp.sqrt(jnp.where(mask, dx * dx + dz * dz, 1.0))
+    ex, ez = jnp.where(corner, dx / r, nx), jnp.where(corner, dz / r, nz)
+    y = jnp.where(corner, r, dx * nx + dz * nz)
+    tx, tz = dx - y * ex, dz - y * ez
+    return ex, ez, y, jnp.where(corner, 1.0, along_wall(tx * tx + tz * tz, k.spacing))
+
+
 def wall_force(k: Constants, dx, dz, nx, nz, wall):
     """The repellent acceleration (f_x, f_z) of water at offset (dx, dz) from a boundary
     particle with normal (nx, nz) (module docstring); a corner particle (normal 0) pushes
     along the offset (the central law), so that water cannot slip between two faces."""
-    corner = (nx == 0.0) & (nz == 0.0)
-    r = jnp.sqrt(jnp.where(wall, dx * dx + dz * dz, 1.0))
-    ex, ez = jnp.where(corner, dx / r, nx), jnp.where(corner, dz / r, nz)
-    y = jnp.where(corner, r, dx * nx + dz * nz)
-    tx, tz = dx - y * ex, dz - y * ez
-    weight = jnp.where(corner, 1.0, along_wall(tx * tx + tz * tz, k.spacing))
+    ex, ez, y, weight = _contact(k, dx, dz, nx, nz, wall)
     f = jnp.where(wall & (y > -k.r0), repellent(y, k.r0, k.D) * weight, 0.0)
     return f * ex, f * ez
 
@@ -170,12 +177,7 @@ def wall_damping(k: Constants, dx, dz, du, dw, nx, nz, near):
     """Normal dashpot of the repellent contact (module docstring): acceleration
     -c (1 - y/r0) P(t) (v_ab . n) n of water at offset (dx, dz), relative velocity
     (du, dw) from a boundary particle with normal (nx, nz) (0 for corners: along r)."""
-    corner = (nx == 0.0) & (nz == 0.0)
-    r = jnp.sqrt(jnp.where(near, dx * dx + dz * dz, 1.0))
-    ex, ez = jnp.where(corner, dx / r, nx), jnp.where(corner, dz / r, nz)
-    y = jnp.where(corner, r, dx * nx + dz * nz)
-    tx, tz = dx - y * ex, dz - y * ez
-    weight = jnp.where(corner, 1.0, along_wall(tx * tx + tz * tz, k.spacing))
+    ex, ez, y, weight = _contact(k, dx, dz, nx, nz, near)
     c = WALL_DAMPING * math.sqrt(8.0 * k.D) / k.r0  # the contact's own frequency
     f = jnp.where(near & (y < k.r0), -c * jnp.clip(1.0 - y / k.r0, 0.0, 1.0) * weight * (du * ex + dw * ez), 0.0)
     return f * ex, f * ez
