@@ -125,6 +125,22 @@ class Hierarchy(eqx.Module):
     factors: tuple = eqx.field(static=True)
 
 
+@jax.custom_batching.custom_vmap
+def _cholesky(m):
+    return jnp.linalg.cholesky(m)
+
+
+@_cholesky.def_vmap
+def _cholesky_one_at_a_time(axis_size, in_batched, m):
+    """Under vmap (sweeps), factor the members one after another: jaxlib's batched LAPACK
+    potrf (its ParallelBatchMap over the thread pool) stalled inside XLA:CPU's loops here
+    (a vmapped 6-step coarse grid run of 2 members: 0.28 s when it ran, over 80 s when it
+    stalled; gdb showed the workers waiting in BlockingCounter::Wait under dpotrf)."""
+    if not in_batched[0]:
+        return _cholesky(m), False
+    return lax.map(_cholesky, m), True
+
+
 def build_hierarchy(a: Stencil) -> Hierarchy:
     factors = tuple(coarsening_factors(*a.shape, a.dx, a.dz))
     levels = [a]
@@ -134,7 +150,7 @@ def build_hierarchy(a: Stencil) -> Hierarchy:
     n = coarse.d.size
     eye = jnp.eye(n, dtype=a.d.dtype).reshape((n,) + coarse.shape)
     dense = jax.vmap(coarse.apply)(eye).reshape(n, n)
-    chol = jnp.linalg.cholesky(dense)
+    chol = _cholesky(dense)
     return Hierarchy(levels=levels, inv_diag=[1.0 / lv.diagonal() for lv in levels], chol=chol, factors=factors)
 
 
@@ -205,7 +221,7 @@ def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, precond
     criterion |f - A p| <= tol |f|.
     """
     if preconditioner == "multigrid":
-        hier = lax.stop_gradient(build_hierarchy(a))
+        hier = build_hierarchy(lax.stop_gradient(a))  # no tangents reach the factorisation
         precond = partial(v_cycle, hier)
     elif preconditioner == "jacobi":
         inv = lax.stop_gradient(1.0 / a.diagonal())
