@@ -304,7 +304,8 @@ class RansSolver:
         return F.sum(axis=1) * self.dz
 
     def observe(self, s: RansState, params) -> Observation:
-        eta = eta_at(self.xc, self.surface_height(s.F), self.gauges_x, self.scene.still_water_level)
+        level = self.scene.still_water_level if self.scene.water.column is not None else params.depth
+        eta = eta_at(self.xc, self.surface_height(s.F), self.gauges_x, level)  # above this member's SWL
         return Observation(
             eta=eta, z=s.body.z, w=s.body.w, forces=s.forces,
             water_volume=jnp.sum(s.F) * self.dx * self.dz,
