@@ -35,3 +35,12 @@ class SimulationDiverged(PlungerError, RuntimeError):
         super().__init__(
             f"simulation diverged at step {step} (t = {time:.6g} s): {quantity} = {value:.6g}, limit {limit}"
         )
+
+
+class SweepMemberFailed(PlungerError, RuntimeError):
+    """A member of a sweep stopped by a guard: names the member, its parameters and why."""
+
+    def __init__(self, index: int, values: dict, reason: str):
+        self.index, self.values, self.reason = index, values, reason
+        member = ", ".join(f"{k} = {v:g}" for k, v in values.items())
+        super().__init__(f"sweep member {index} ({member}): {reason}")

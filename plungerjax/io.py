@@ -128,30 +128,37 @@ def write_result(result: Result, path: str | os.PathLike) -> Path:
     """Write `result` to `path` (HDF5, atomically); returns the path."""
     path = Path(path)
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        f.attrs["scene"] = json.dumps(scene_to_dict(result.scene))
-        f.attrs["plan"] = json.dumps(result.plan.to_dict())
-        f.attrs["solver"] = result.solver
-        f.attrs["version"] = result.version
-        f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
-        f.attrs["gauge_origin"] = "x from the end wall the box slides on (assumed; the paper does not say)"
-        g = f.create_group("gauges")
-        _dataset(g, "time", result.gauges.time, "s")
-        _dataset(g, "eta", result.gauges.eta, "m").attrs["x"] = np.asarray(result.gauges.x)
-        b = f.create_group("body")
-        for name in ("time", "z", "w", "forces"):
-            _dataset(b, name, getattr(result.body, name), UNITS[name])
-        b["forces"].attrs["names"] = list(FORCE_NAMES)
-        b.attrs["t_stop"] = float(result.body.t_stop)
-        d = f.create_group("diagnostics")
-        _dataset(d, "time", result.diagnostics.time, "s")
-        _dataset(d, "water_volume", result.diagnostics.water_volume, "m^2")
-        for name, v in result.diagnostics.extra.items():
-            _dataset(d, name, v, UNITS.get(name, "1"))
-        fl = f.create_group("fields")
-        _dataset(fl, "time", result.field_time, "s")
-        for name, v in result.fields.items():
-            _dataset(fl, name, v, UNITS.get(name, "1"))
+        write_result_into(f, result)
     return path
+
+
+def write_result_into(f, result: Result) -> None:
+    """The results layout (module docstring) into an open HDF5 file; series may carry a
+    leading sweep axis (sweep.py)."""
+    f.attrs["scene"] = json.dumps(scene_to_dict(result.scene))
+    f.attrs["plan"] = json.dumps(result.plan.to_dict())
+    f.attrs["solver"] = result.solver
+    f.attrs["version"] = result.version
+    f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
+    f.attrs["gauge_origin"] = "x from the end wall the box slides on (assumed; the paper does not say)"
+    g = f.create_group("gauges")
+    _dataset(g, "time", result.gauges.time, "s")
+    _dataset(g, "eta", result.gauges.eta, "m").attrs["x"] = np.asarray(result.gauges.x)
+    b = f.create_group("body")
+    for name in ("time", "z", "w", "forces"):
+        _dataset(b, name, getattr(result.body, name), UNITS[name])
+    b["forces"].attrs["names"] = list(FORCE_NAMES)
+    t_stop = np.asarray(result.body.t_stop)
+    b.attrs["t_stop"] = float(t_stop) if t_stop.ndim == 0 else t_stop
+    d = f.create_group("diagnostics")
+    _dataset(d, "time", result.diagnostics.time, "s")
+    _dataset(d, "water_volume", result.diagnostics.water_volume, "m^2")
+    for name, v in result.diagnostics.extra.items():
+        _dataset(d, name, v, UNITS.get(name, "1"))
+    fl = f.create_group("fields")
+    _dataset(fl, "time", result.field_time, "s")
+    for name, v in result.fields.items():
+        _dataset(fl, name, v, UNITS.get(name, "1"))
 
 
 def read_result(path: str | os.PathLike) -> Result:

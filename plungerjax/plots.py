@@ -106,3 +106,41 @@ def _plot_particles(result, path, k) -> Path:
     ax.set_ylabel("z [m]")
     ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
     return _save(fig, path)
+
+
+def plot_sweep(sweeps, path) -> Path:
+    """Leading-wave height / depth and arrival time at each gauge against each swept
+    parameter; several sweeps (e.g. grid and SPH of the same axes) overlaid."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .sweep import UNITS, leading_waves
+
+    sweeps = list(sweeps)
+    axes_names = [n for n in sweeps[0].values if len(np.unique(sweeps[0].values[n])) > 1] or list(sweeps[0].values)
+    x_g = np.asarray(sweeps[0].result.gauges.x)
+    fig, axs = plt.subplots(2, len(axes_names), figsize=(4.2 * len(axes_names), 6.5), squeeze=False,
+                            constrained_layout=True)
+    markers = ("o", "s", "^", "D")
+    for j, name in enumerate(axes_names):
+        for k, sw in enumerate(sweeps):
+            lw = leading_waves(sw)
+            v = np.asarray(sw.values[name])
+            order = np.argsort(v, kind="stable")
+            for g, x in enumerate(x_g):
+                style = dict(marker=markers[k % len(markers)], ms=4, ls="-" if k == 0 else "--", color=f"C{g}",
+                             label=f"{sw.result.solver}, x = {x:.2f} m")
+                axs[0, j].plot(v[order], lw["height"][order, g], **style)
+                axs[1, j].plot(v[order], lw["arrival"][order, g], **style)
+        unit = UNITS[name]
+        axs[1, j].set_xlabel(f"{name} [{unit}]" if unit != "1" else f"{name} [-]")
+        axs[0, j].set_ylabel("leading crest / depth [-]")
+        axs[1, j].set_ylabel("arrival time [s]")
+        axs[0, j].grid(alpha=0.3)
+        axs[1, j].grid(alpha=0.3)
+    axs[0, 0].legend(fontsize=7)
+    fig.suptitle(f"{sweeps[0].result.scene.name}: sweep of {', '.join(axes_names)} "
+                 f"({sweeps[0].result.plan.resolution}, {sweeps[0].n} members)")
+    return _save(fig, path)

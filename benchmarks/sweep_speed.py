@@ -1,0 +1,75 @@
+"""Sweep speed: a vmapped batch of 8 drop heights against 8 single runs, per solver.
+
+For each solver (Case II, coarse, float32, --t-end of simulated time), one jitted rollout
+is timed for a single member and for a vmapped batch of 8 (median of repeats, compile
+apart, in the same process). Reported: t(batch of 8) / (8 t(one)) (below 1: vmap beats a
+Python loop of single runs) and the compiled memory per member (XLA's temp + output
+bytes of the batch over 8). Also the wall time of the coarse Table 1 sweep (--table1).
+
+    python benchmarks/sweep_speed.py [--t-end 0.3] [--repeats 3] [--table1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from _common import compile_and_time, write
+
+import plungerjax as pj
+from plungerjax.simulate import rollout
+from plungerjax.solver import get_solver
+from plungerjax.sweep import envelope_scene, member_params, table1_sweep
+
+STARTS = np.linspace(0.0, 0.03, 8)  # [m] drop heights of the batch
+
+
+def measure(solver_name: str, t_end: float, repeats: int) -> dict:
+    scene = pj.from_name("L10H10P3")
+    env = envelope_scene(scene, {"start": STARTS})
+    plan = pj.plan(env, solver_name, resolution="coarse", precision="float32", t_end=t_end)
+    solver = get_solver(solver_name, env, plan)
+    base = scene.params().astype(jnp.float32)
+    batch = member_params(base, {"start": STARTS}, jnp.float32)
+
+    def one(p):
+        return rollout(solver, p, plan, checkpoint=False)[1].eta
+
+    single = jax.jit(one)
+    batched = jax.jit(jax.vmap(one))
+    t1, _ = compile_and_time(single, base.replace(start=jnp.float32(STARTS[-1])), repeats=repeats)
+    t8, _ = compile_and_time(batched, batch, repeats=repeats)
+    mem = batched.lower(batch).compile().memory_analysis()
+    mem1 = single.lower(base).compile().memory_analysis()
+    per_member = (mem.temp_size_in_bytes + mem.output_size_in_bytes) / len(STARTS)
+    out = {"solver": solver_name, "t_end": t_end, "n_steps": plan.n_steps, "single": t1, "batch8": t8,
+           "ratio_batch8_over_8_single": t8["median_s"] / (len(STARTS) * t1["median_s"]),
+           "bytes_per_member": per_member, "bytes_single": mem1.temp_size_in_bytes + mem1.output_size_in_bytes}
+    print(f"{solver_name}: one {t1['median_s']:.3f} s, batch of 8 {t8['median_s']:.3f} s "
+          f"(ratio {out['ratio_batch8_over_8_single']:.3f}), {per_member / 2**20:.1f} MiB per member")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--t-end", type=float, default=0.3)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--solvers", default="rans,sph")
+    ap.add_argument("--table1", action="store_true", help="also time the coarse Table 1 sweep (2 s, grid)")
+    args = ap.parse_args()
+    data = {"cases": [measure(s, args.t_end, args.repeats) for s in args.solvers.split(",")],
+            "precision": "float32", "resolution": "coarse", "threads": "XLA default (all cores)"}
+    if args.table1:
+        t0 = time.perf_counter()
+        res = table1_sweep("rans", resolution="coarse", progress=False)
+        data["table1"] = {"wall_s": time.perf_counter() - t0, "t_end": 2.0, "members": sum(r.n for r in res.values()),
+                          "failed": {f"L{round(100 * k)}": v.failed for k, v in res.items()}}
+        print(f"Table 1 sweep (coarse, 2 s, grid): {data['table1']['wall_s']:.0f} s")
+    write("sweep_speed", data)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,406 @@
+"""Sweeps: many members of one scene as one vmapped computation, sharded over devices.
+
+`sweep(scene, solver, start=[...], depth=[...], ...)` runs the product (or, with
+`mode="zip"`, the zip) of the values given for the swept parameters:
+
+    start     drop height: initial box bottom above the still-water level [m] (alias drop_height)
+    friction  box-wall friction coefficient mu [-]                           (alias mu)
+    alpha     SPH artificial viscosity alpha (Eq. 16) [-]
+    density   box density rho_b [kg m^-3]
+    depth     still-water depth h [m] (grid solver: same grid, different fill)
+
+All members share one plan, the *envelope*: the plan of the scene with the largest depth
+and the largest start, which has the largest speed bound (so the shortest dt) and the
+tallest (and, for SPH, longest) domain of them all. A member therefore equals a single run
+of its parameters with that plan (tests/test_sweep.py: to 1e-10 in float64), not a run
+with its own, longer dt. Box length changes the grid's cut-cell geometry and SPH's box
+particles, which are static: `table1_sweep` groups the catalogue by box length.
+
+SPH: the water lattice is static, so members must share it: depth is not swept, and the
+starts must all leave the lattice unchanged (aerial starts, or equal submerged ones).
+Padding the lattice to the deepest member with masked particles is the way to lift this.
+
+Members run in batches (`batch_size`, default: what fits `memory_budget`); the batch axis
+is sharded over `jax.devices()` (`jax.sharding`, one mesh axis "sweep"); with several
+hosts, call `jax.distributed.initialize()` first and the same code spans them. Time
+advances in jitted, vmapped chunks, so the progress bar and the guards work as in a
+single run. A member that breaks a guard is reported with its parameters and the step,
+time and cause; `on_failure="mark"` keeps the others (the failed ones are listed in
+`SweepResult.failed` and masked to NaN in the arrays, never silently).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import math
+from pathlib import Path
+
+import equinox as eqx
+import h5py
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .errors import SceneError, SimulationDiverged, SweepMemberFailed
+from .io import Result, atomic_path, write_result_into
+from .params import Params
+from .progress import ProgressBar
+from .simulate import _chunk_fn, _chunk_plan, _record, check_guards, guard_limits
+
+AXES = ("start", "friction", "alpha", "density", "depth")
+ALIASES = {"drop_height": "start", "mu": "friction"}
+UNITS = {"start": "m", "friction": "1", "alpha": "1", "density": "kg m^-3", "depth": "m"}
+MEMORY_BUDGET = 4 * 2**30  # [bytes] per batch, default
+WORK_FACTOR = 24  # live arrays of a step over the state size (measured: see batch_size)
+
+
+class SweepResult(eqx.Module):
+    """A sweep: `result` is a `Result` whose series have a leading sweep axis;
+    `values[name]` holds each member's value of each swept parameter; `failed` maps a
+    member index to the reason it stopped (its series are NaN)."""
+
+    result: Result
+    values: dict
+    failed: dict = eqx.field(static=True, default_factory=dict)
+    labels: tuple = eqx.field(static=True, default=())  # optional member names (Table 1 tests)
+    devices: int = eqx.field(static=True, default=1)  # devices the batches were sharded over
+
+    @property
+    def n(self) -> int:
+        return len(next(iter(self.values.values())))
+
+
+def canonical_axes(axes: dict) -> dict:
+    """{name: 1-D float array}, aliases resolved; errors name the axis and the allowed set."""
+    out = {}
+    for name, vals in axes.items():
+        key = ALIASES.get(name, name)
+        if key not in AXES:
+            raise SceneError("sweep axis", name, f"one of {', '.join(AXES + tuple(ALIASES))}")
+        if key in out:
+            raise SceneError("sweep axis", name, f"given once ({key} is also given)")
+        v = np.atleast_1d(np.asarray(vals, float))
+        if v.ndim != 1 or v.size == 0:
+            raise SceneError(f"sweep.{key}", vals, "a non-empty list of numbers")
+        if not np.all(np.isfinite(v)):
+            raise SceneError(f"sweep.{key}", list(v), "finite numbers")
+        out[key] = v
+    if not out:
+        raise SceneError("sweep axes", "none", f"at least one of {', '.join(AXES)}")
+    return out
+
+
+def members(axes: dict, mode: str = "product") -> dict:
+    """The members' values, {name: (n,)}: the Cartesian product or the zip of the axes."""
+    names = list(axes)
+    if mode == "product":
+        rows = list(itertools.product(*(axes[n] for n in names)))
+        return {n: np.array([r[i] for r in rows]) for i, n in enumerate(names)}
+    if mode == "zip":
+        sizes = {n: len(axes[n]) for n in names}
+        if len(set(sizes.values())) != 1:
+            raise SceneError("sweep (mode='zip')", sizes, "axes of equal length")
+        return {n: np.asarray(axes[n]) for n in names}
+    raise SceneError("sweep mode", mode, "'product' or 'zip'")
+
+
+def member_scene(scene, depth=None, start=None):
+    """`scene` with another still-water depth and/or start (validated)."""
+    from .scene import validate
+
+    water = scene.water if depth is None else dataclasses.replace(scene.water, depth=float(depth))
+    box = scene.box
+    if start is not None:
+        if box is None:
+            raise SceneError("sweep.start", start, "a scene with a box")
+        box = dataclasses.replace(box, start=float(start))
+    s = scene.replace(water=water, box=box)
+    validate(s)
+    return s
+
+
+def envelope_scene(scene, values: dict):
+    """The member scene with the largest depth and start: its plan covers every member."""
+    depth = float(np.max(values["depth"])) if "depth" in values else None
+    start = float(np.max(values["start"])) if "start" in values else None
+    return member_scene(scene, depth, start)
+
+
+def _check_members(scene, solver: str, plan, values: dict) -> None:
+    """Every member is a valid scene; SPH members share the envelope's water lattice."""
+    n = len(next(iter(values.values())))
+    for i in range(n):
+        try:
+            member_scene(scene, values.get("depth", [None] * n)[i], values.get("start", [None] * n)[i])
+        except SceneError as e:
+            raise SceneError(f"sweep member {i}: {e.field}", e.value, e.allowed) from None
+    if solver == "sph":
+        if "depth" in values and np.ptp(values["depth"]) > 0:
+            raise SceneError("sweep.depth", list(values["depth"]),
+                             "one value for SPH (its water lattice is static; sweep depth with the grid solver)")
+        if "start" in values:
+            from .sph.particles import FLUID, initial_particles
+
+            def water(sc):
+                p = initial_particles(sc, plan.length, plan.height, plan.dp, plan.c0)
+                return p.x[p.kind == FLUID], p.z[p.kind == FLUID]
+
+            ref = water(envelope_scene(scene, values))
+            for s in np.unique(values["start"]):
+                x, z = water(member_scene(scene, start=s))
+                if x.shape != ref[0].shape or not (np.allclose(x, ref[0]) and np.allclose(z, ref[1])):
+                    raise SceneError("sweep.start", float(s),
+                                     f"a start that keeps SPH's water lattice (>= {plan.dp / 2:g} m above the SWL "
+                                     "for all members, or one submerged value)")
+
+
+def member_params(base: Params, values: dict, dtype) -> Params:
+    """`base` broadcast to (n,) with the swept parameters replaced."""
+    n = len(next(iter(values.values())))
+    p = jax.tree_util.tree_map(lambda a: jnp.full((n,), a, dtype), base)
+    return p.replace(**{k: jnp.asarray(v, dtype) for k, v in values.items()})
+
+
+def state_bytes(solver, params1) -> int:
+    shapes = jax.eval_shape(solver.init, params1)
+    return sum(math.prod(x.shape) * x.dtype.itemsize for x in jax.tree_util.tree_leaves(shapes))
+
+
+def default_batch_size(solver, params1, n: int, n_devices: int, budget: int = MEMORY_BUDGET) -> int:
+    """Members per batch: the budget over WORK_FACTOR states each, a multiple of the devices."""
+    per = WORK_FACTOR * state_bytes(solver, params1)
+    b = max(1, min(n, budget // max(per, 1)))
+    if b >= n_devices:
+        b -= b % n_devices
+    return int(b)
+
+
+def _sharding(n_devices: int):
+    if n_devices <= 1:
+        return None
+    mesh = jax.sharding.Mesh(np.array(jax.devices()[:n_devices]), ("sweep",))
+    return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("sweep"))
+
+
+def _place(tree, sharding):
+    return tree if sharding is None else jax.device_put(tree, sharding)
+
+
+def _take(tree, idx):
+    return jax.tree_util.tree_map(lambda a: a[idx], tree)
+
+
+def _run_batch(solver, params, plan, sharding, bar, t_done: float):
+    """One batch: vmapped chunks; returns (obs with leading member axis, {member: reason})."""
+    limits = guard_limits(solver, _take(params, 0))
+    params = _place(params, sharding)
+    init = jax.jit(jax.vmap(solver.init))
+    record = jax.jit(jax.vmap(lambda s, p: _record(solver, s, p)))
+    state = init(params)
+    first_obs, first_guard = record(state, params)
+    parts, guards = [jax.tree_util.tree_map(lambda a: np.asarray(a)[:, None], first_obs)], [first_guard]
+    compiled = {}
+    done = 0
+    for n in _chunk_plan(plan):
+        if n not in compiled:
+            compiled[n] = jax.jit(jax.vmap(_chunk_fn(solver, n, plan.steps_per_output)))
+        state, (obs, guard) = compiled[n](state, params)
+        parts.append(jax.tree_util.tree_map(np.asarray, obs))
+        guards.append(guard)
+        done += n
+        bar.update(t_done + done * plan.output_dt)
+    obs = jax.tree_util.tree_map(lambda *a: np.concatenate(a, axis=1), *parts)
+    failed = {}
+    for i in range(obs.z.shape[0]):
+        finite = np.concatenate([np.atleast_1d(np.asarray(g[0])[i]) for g in guards])
+        vals = {k: np.concatenate([np.atleast_1d(np.asarray(g[1][k])[i]) for g in guards]) for k in limits}
+        try:
+            check_guards(finite, vals, limits, plan)
+        except SimulationDiverged as e:
+            failed[i] = str(e)
+    return obs, failed
+
+
+def _mask_failed(obs, failed: dict):
+    if not failed:
+        return obs
+    idx = np.array(sorted(failed))
+
+    def nan_rows(a):
+        a = np.array(a)
+        if np.issubdtype(a.dtype, np.floating):
+            a[idx] = np.nan
+        return a
+
+    return jax.tree_util.tree_map(nan_rows, obs)
+
+
+def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, resolution=None, precision=None,
+          t_end=None, batch_size: int | None = None, n_devices: int | None = None, on_failure: str = "raise",
+          progress=None, out=None, base_params: Params | None = None, switches: dict | None = None,
+          labels=(), **axes) -> SweepResult:
+    """Run the members of a sweep of `scene` (module docstring); returns a `SweepResult`.
+
+    axes: name=values for the swept parameters (AXES, or the aliases drop_height, mu).
+    plan: a plan to share (default: the envelope scene's, from resolution/precision/t_end
+    and the physics `switches`). on_failure: "raise" (SimulationDiverged naming the member)
+    or "mark". out: a folder that receives `<scene>-<solver>-sweep.h5`.
+    """
+    from .plan import plan as make_plan
+    from .solver import get_solver
+
+    if on_failure not in ("raise", "mark"):
+        raise SceneError("on_failure", on_failure, "'raise' or 'mark'")
+    values = members(canonical_axes(axes), mode)
+    n = len(next(iter(values.values())))
+    env = envelope_scene(scene, values)
+    if plan is None:
+        plan = make_plan(env, solver, resolution=resolution, precision=precision, t_end=t_end, **(switches or {}))
+    _check_members(scene, solver, plan, values)
+    if plan.precision == "float64" and not jax.config.jax_enable_x64:
+        jax.config.update("jax_enable_x64", True)
+    sol = get_solver(solver, env, plan)
+    base = (scene.params() if base_params is None else base_params).astype(plan.dtype)
+    params = member_params(base, values, plan.dtype)
+    n_dev = len(jax.devices()) if n_devices is None else int(n_devices)
+    if not 1 <= n_dev <= len(jax.devices()):
+        raise SceneError("n_devices", n_devices, f"1 to {len(jax.devices())} (jax.devices())")
+    if batch_size is None:
+        batch_size = default_batch_size(sol, _take(params, 0), n, n_dev)
+    if not batch_size >= 1:
+        raise SceneError("batch_size", batch_size, ">= 1")
+    n_batches = math.ceil(n / batch_size)
+    bar = ProgressBar(n_batches * plan.t_end, enabled=progress)
+    obs_parts, failed, used = [], {}, 1
+    try:
+        for b in range(n_batches):
+            lo, hi = b * batch_size, min(n, (b + 1) * batch_size)
+            idx = np.arange(lo, hi)
+            pad = (-len(idx)) % n_dev if n_dev > 1 else 0  # equal shards: repeat the last member
+            idx_run = np.concatenate([idx, np.full(pad, idx[-1])])
+            sharding = _sharding(n_dev) if len(idx_run) % n_dev == 0 and n_dev > 1 else None
+            used = max(used, n_dev if sharding is not None else 1)
+            obs, bad = _run_batch(sol, _take(params, idx_run), plan, sharding, bar, b * plan.t_end)
+            obs_parts.append(_take(obs, slice(0, len(idx))))
+            failed.update({lo + i: why for i, why in bad.items() if i < len(idx)})
+            if failed and on_failure == "raise":
+                i = min(failed)
+                raise SweepMemberFailed(i, {k: float(values[k][i]) for k in values}, failed[i])
+    finally:
+        bar.close()
+    obs = jax.tree_util.tree_map(lambda *a: np.concatenate(a, axis=0), *obs_parts)
+    obs = _mask_failed(obs, failed)
+    result = Result.from_observations(jax.tree_util.tree_map(jnp.asarray, obs), env, plan, solver)
+    out_result = SweepResult(result=result, values=values, failed=failed, labels=tuple(labels), devices=used)
+    if out is not None:
+        write_sweep(out_result, Path(out) / f"{scene.name}-{solver}-sweep.h5")
+    return out_result
+
+
+def write_sweep(sweep_result: SweepResult, path) -> Path:
+    """The results layout with a leading sweep axis, plus /sweep/<name> (each member's
+    value), /sweep/failed (the reason, "" where the member completed); atomic."""
+    path = Path(path)
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        write_result_into(f, sweep_result.result)
+        g = f.create_group("sweep")
+        g.attrs["n"] = sweep_result.n
+        g.attrs["axes"] = json.dumps(list(sweep_result.values))
+        for name, v in sweep_result.values.items():
+            g.create_dataset(name, data=np.asarray(v)).attrs["units"] = UNITS[name]
+        if sweep_result.labels:
+            g.create_dataset("label", data=list(sweep_result.labels), dtype=h5py.string_dtype())
+        g.create_dataset("failed", data=[sweep_result.failed.get(i, "") for i in range(sweep_result.n)],
+                         dtype=h5py.string_dtype())
+    return path
+
+
+def read_sweep(path) -> SweepResult:
+    from .io import read_result
+
+    result = read_result(path)
+    with h5py.File(path, "r") as f:
+        g = f["sweep"]
+        values = {k: np.asarray(g[k][()]) for k in json.loads(g.attrs["axes"])}
+        text = lambda a: [s.decode() if isinstance(s, bytes) else str(s) for s in a]  # noqa: E731
+        failed = {i: s for i, s in enumerate(text(g["failed"][()])) if s}
+        labels = tuple(text(g["label"][()])) if "label" in g else ()
+    return SweepResult(result=result, values=values, failed=failed, labels=labels)
+
+
+def leading_waves(sweep_result: SweepResult) -> dict:
+    """Per member and gauge (n, n_g): the leading wave's crest / depth, crest time and
+    arrival time (gauges.leading_wave); NaN for failed members."""
+    from .gauges import leading_wave
+
+    r = sweep_result.result
+    n, n_g = r.gauges.eta.shape[0], r.gauges.eta.shape[2]
+    depth = sweep_result.values.get("depth", np.full(n, r.scene.water.depth))
+    out = {k: np.full((n, n_g), np.nan) for k in ("height", "crest_time", "arrival")}
+    t = np.asarray(r.gauges.time)
+    for i in range(n):
+        if i in sweep_result.failed:
+            continue
+        for g in range(n_g):
+            h, tc, ta = leading_wave(t, np.asarray(r.gauges.eta[i, :, g]), float(depth[i]))
+            out["height"][i, g], out["crest_time"][i, g], out["arrival"][i, g] = h, tc, ta
+    return out
+
+
+def parse_values(spec: str, name: str) -> np.ndarray:
+    """`START:STOP:COUNT` (both ends included) or a comma list -> values."""
+    try:
+        if ":" in spec:
+            a, b, c = spec.split(":")
+            count = int(c)
+            if count < 1:
+                raise ValueError
+            return np.linspace(float(a), float(b), count)
+        return np.array([float(v) for v in spec.split(",") if v.strip()])
+    except ValueError:
+        raise SceneError(f"--{name}", spec, "START:STOP:COUNT (COUNT >= 1) or a comma list of numbers") from None
+
+
+def table1_sweep(solver: str = "rans", *, resolution="coarse", precision=None, t_end=None, progress=None,
+                 out=None, on_failure="mark") -> dict:
+    """All 19 Table 1 tests: one vmapped sweep (depth, start zipped) per box length, as
+    box length fixes static geometry. Returns {box length [m]: SweepResult}; with `out`,
+    writes `table1-L<cm>-<solver>-sweep.h5` per length and `table1-<solver>.csv`."""
+    from .scene import TABLE1, from_name
+
+    groups: dict = {}
+    for name in TABLE1:
+        s = from_name(name)
+        groups.setdefault(s.box.length, []).append(s)
+    results = {}
+    for length, scenes in sorted(groups.items()):
+        depth = [s.water.depth for s in scenes]
+        start = [s.box.start for s in scenes]
+        if solver == "sph":
+            raise SceneError("solver", solver, "rans for the Table 1 sweep (SPH cannot sweep depth yet)")
+        base = scenes[0].replace(name=f"table1-L{round(100 * length)}")
+        results[length] = sweep(base, solver, mode="zip", resolution=resolution, precision=precision, t_end=t_end,
+                                progress=progress, on_failure=on_failure, labels=[s.name for s in scenes],
+                                depth=depth, start=start)
+    if out is not None:
+        _write_table1(results, solver, Path(out))
+    return results
+
+
+def _write_table1(results: dict, solver: str, out: Path) -> None:
+    rows = ["test,length_m,depth_m,start_m," + ",".join(
+        f"{k}_{x:g}" for x in next(iter(results.values())).result.scene.gauges.x
+        for k in ("height_over_depth", "crest_time_s", "arrival_s")) + ",t_stop_s,failed"]
+    for length, sw in results.items():
+        write_sweep(sw, out / f"table1-L{round(100 * length)}-{solver}-sweep.h5")
+        lw = leading_waves(sw)
+        t_stop = np.asarray(sw.result.body.t_stop)
+        for i, name in enumerate(sw.labels):
+            cells = [f"{lw[k][i, g]:.5g}" for g in range(lw["height"].shape[1])
+                     for k in ("height", "crest_time", "arrival")]
+            rows.append(",".join([name, f"{length:g}", f"{sw.values['depth'][i]:g}", f"{sw.values['start'][i]:g}",
+                                  *cells, f"{t_stop[i]:.4g}", str(i in sw.failed).lower()]))
+    with atomic_path(out / f"table1-{solver}.csv") as tmp:
+        Path(tmp).write_text("\n".join(rows) + "\n")
