@@ -1,0 +1,102 @@
+"""Twin experiments and the cross-model study at a chosen preset (issue 6, item 4 and 5).
+
+Each study makes gauge records with known parameters, starts elsewhere, fits with
+`plungerjax.calibrate.calibrate`, and writes `calibrate/results/<study>.h5` (the
+calibration layout) and `<study>.png` (loss and parameters per iteration), and a line
+in `calibrate/results/summary.json` (fitted values, iterations, wall time, peak RSS).
+
+    python calibrate/twins.py --study grid-mu            # mu = 0.66 from 0.2
+    python calibrate/twins.py --study grid-mu-noise      # + 1 mm noise (seed 0), 0.02 s clock offset
+    python calibrate/twins.py --study sph-alpha          # alpha = 0.07 from 0.02
+    python calibrate/twins.py --study sph-mu-alpha       # both, dynamic box
+    python calibrate/twins.py --study cross              # SPH alpha, mu fitted to grid records (Case II)
+    options: --resolution paper|coarse  --t-end 2.0  --max-iter 30
+
+The paper preset runs for hours on 2 cores (a 2 s Case II grid gradient is several
+forward runs); --resolution coarse --t-end 0.6 gives a first look in minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import plungerjax as pj
+from plungerjax.calibrate import calibrate, plot_history, write_calibration
+from plungerjax.io import Records, atomic_path
+from plungerjax.simulate import simulate
+
+RESULTS = Path(__file__).resolve().parent / "results"
+STUDIES = {
+    "grid-mu": dict(solver="rans", params=("friction",), truth={"friction": 0.66}, start={"friction": 0.2}),
+    "grid-mu-noise": dict(solver="rans", params=("friction", "offset"), truth={"friction": 0.66, "offset": 0.02},
+                          start={"friction": 0.2}, noise=0.001),
+    "sph-alpha": dict(solver="sph", params=("alpha",), truth={"alpha": 0.07}, start={"alpha": 0.02}),
+    "sph-mu-alpha": dict(solver="sph", params=("friction", "alpha"), truth={"friction": 0.66, "alpha": 0.07},
+                         start={"friction": 0.2, "alpha": 0.02}),
+}
+
+
+def records_from(result, offset: float = 0.0, noise: float = 0.0, seed: int = 0) -> Records:
+    """A run's gauges as records on a clock shifted by `offset` (record time = t + offset),
+    with Gaussian noise of `noise` metres (fixed seed)."""
+    eta = np.asarray(result.gauges.eta, float)
+    if noise:
+        eta = eta + np.random.default_rng(seed).normal(0.0, noise, eta.shape)
+    return Records(time=jnp.asarray(np.asarray(result.gauges.time) + offset), eta=jnp.asarray(eta),
+                   x=result.gauges.x, source="twin")
+
+
+def run_study(name: str, resolution: str, t_end: float, max_iter: int) -> dict:
+    jax.config.update("jax_enable_x64", True)
+    scene = pj.from_name("L10H10P3")
+    if name == "cross":
+        plan_grid = pj.plan(scene, "rans", resolution=resolution, precision="float64", t_end=t_end)
+        rec = records_from(simulate(scene, "rans", plan=plan_grid, progress=True))
+        spec = dict(solver="sph", params=("friction", "alpha"), truth={}, start={"friction": 0.66, "alpha": 0.07})
+    else:
+        spec = STUDIES[name]
+        plan_t = pj.plan(scene, spec["solver"], resolution=resolution, precision="float64", t_end=t_end)
+        truth = {k: v for k, v in spec["truth"].items() if k != "offset"}
+        ref = simulate(scene, spec["solver"], scene.params().replace(**truth), plan_t, progress=True)
+        rec = records_from(ref, spec["truth"].get("offset", 0.0), spec.get("noise", 0.0))
+    plan = pj.plan(scene, spec["solver"], resolution=resolution, precision="float64", t_end=t_end)
+    t0 = time.perf_counter()
+    fit = calibrate(scene, spec["solver"], rec, spec["params"], start=spec["start"], plan=plan,
+                    max_iter=max_iter, progress=True)
+    wall = time.perf_counter() - t0
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    write_calibration(fit, RESULTS / f"{name}.h5")
+    plot_history(fit, RESULTS / f"{name}.png", truth=spec["truth"])
+    out = {"study": name, "resolution": resolution, "t_end": t_end, "fitted": fit.values, "truth": spec["truth"],
+           "start": spec["start"], "iterations": fit.iterations, "stopped": fit.stopped,
+           "loss_first": float(fit.history["loss"][0]), "loss_last": fit.loss, "wall_s": wall,
+           "peak_rss_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
+    print(json.dumps(out, indent=1))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--study", required=True, choices=sorted(STUDIES) + ["cross"])
+    ap.add_argument("--resolution", default="paper")
+    ap.add_argument("--t-end", type=float, default=2.0)
+    ap.add_argument("--max-iter", type=int, default=30)
+    args = ap.parse_args()
+    out = run_study(args.study, args.resolution, args.t_end, args.max_iter)
+    summary_path = RESULTS / "summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+    summary[f"{args.study}-{args.resolution}-{args.t_end:g}s"] = out
+    with atomic_path(summary_path) as tmp:
+        tmp.write_text(json.dumps(summary, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

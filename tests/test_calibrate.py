@@ -1,0 +1,125 @@
+"""Calibration (plungerjax/calibrate.py): transforms, the misfit, errors, coarse twins."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import plungerjax as pj
+from plungerjax.calibrate import (
+    BOUNDS,
+    calibrate,
+    canonical_params,
+    make_target,
+    misfit,
+    to_physical,
+    to_unbounded,
+    write_calibration,
+)
+from plungerjax.errors import RecordError, SceneError
+from plungerjax.io import Records
+
+
+# -- pieces ------------------------------------------------------------------------------
+@pytest.mark.parametrize("name, value", [("friction", 0.66), ("alpha", 0.07), ("offset", -0.02)])
+def test_transform_round_trip_stays_in_bounds(name, value):
+    jax.config.update("jax_enable_x64", True)
+    u = to_unbounded(name, jnp.asarray(value), BOUNDS[name])
+    assert float(to_physical(name, u, BOUNDS[name])) == pytest.approx(value, rel=1e-12)
+    lo, hi = BOUNDS[name]
+    for far in (-50.0, 50.0):
+        assert lo <= float(to_physical(name, jnp.asarray(far), BOUNDS[name])) <= hi
+
+
+def _records(t, eta, x=(0.4,)):
+    return Records(time=jnp.asarray(t), eta=jnp.asarray(eta), x=jnp.asarray(x), source="test")
+
+
+def test_misfit_recovers_a_known_clock_offset_gradient():
+    """A record that is the simulated sine shifted by tau: J(tau) is 0 at tau and its
+    derivative there matches central differences of the interpolated record."""
+    jax.config.update("jax_enable_x64", True)
+    t_sim = np.arange(0, 1.0001, 0.01)
+    t_rec = np.arange(-0.1, 1.1, 0.002)
+    tau = 0.02
+    eta_rec = 0.01 * np.sin(2 * np.pi * (t_rec - tau))[:, None]  # record clock = sim clock + tau
+    sim = jnp.asarray(0.01 * np.sin(2 * np.pi * t_sim))[:, None]
+    target = make_target(_records(t_rec, eta_rec), t_sim, None, (-0.05, 0.05))
+    j = lambda off: misfit(jnp.asarray(t_sim), sim, target, off)
+    assert float(j(tau)) < 1e-4 * float(j(0.0))
+    g = float(jax.grad(j)(0.0))
+    fd = float(j(1e-4) - j(-1e-4)) / 2e-4
+    assert g < 0 and abs(g / fd - 1) < 0.02
+
+
+def test_records_outside_the_window_and_bad_params_are_refused():
+    t_sim = np.arange(0, 1.0001, 0.01)
+    with pytest.raises(RecordError, match="no overlap"):
+        make_target(_records([5.0, 6.0, 7.0], np.zeros((3, 1))), t_sim, None, (0.0, 0.0))
+    with pytest.raises(SceneError, match="weights"):
+        make_target(_records(t_sim, np.zeros((t_sim.size, 1))), t_sim, None, (0.0, 0.0), weights=[-1.0])
+    with pytest.raises(SceneError, match="param"):
+        canonical_params("mu,viscosity")
+    scene = pj.from_name("L10H10P3")
+    rec = _records(t_sim, np.zeros((t_sim.size, 2)), x=(0.4, 0.85))
+    plan = pj.plan(scene, "rans", resolution="coarse", t_end=0.1)
+    with pytest.raises(SceneError, match="alpha.*sph solver"):
+        calibrate(scene, "rans", rec, "alpha", plan=plan)
+    sph_plan = pj.plan(scene, "sph", resolution="coarse", t_end=0.1, box_motion="prescribed")
+    with pytest.raises(SceneError, match="friction.*dynamic box"):
+        calibrate(scene, "sph", rec, "mu", plan=sph_plan)
+    with pytest.raises(RecordError, match="the scene's"):
+        calibrate(scene, "rans", _records(t_sim, np.zeros((t_sim.size, 1)), x=(0.3,)), "mu", plan=plan)
+    bad = _records(t_sim, np.where(t_sim[:, None] > 0.5, np.nan, 0.0) * np.ones((1, 2)), x=(0.4, 0.85))
+    with pytest.raises(RecordError, match="NaN"):
+        calibrate(scene, "rans", bad, "mu", plan=plan)
+    with pytest.raises(SceneError, match="start.friction"):
+        calibrate(scene, "rans", rec, "mu", start={"mu": 5.0}, plan=plan)
+
+
+# -- twins (coarse, short, at most 5 iterations) -------------------------------------------
+def _twin_scene(start, gauge, t_end, height=0.45):
+    return pj.Scene(name="twin", flume=pj.Flume(length=0.5, height=height), water=pj.Water(depth=0.1),
+                    box=pj.Box(length=0.1, start=start), gauges=pj.Gauges((gauge,)),
+                    run=pj.RunSettings(t_end=t_end, resolution="coarse", precision="float64"))
+
+
+def _twin(solver, scene, param, truth, start, tmp_path=None, **kw):
+    from plungerjax.simulate import simulate
+
+    jax.config.update("jax_enable_x64", True)
+    plan = pj.plan(scene, solver)
+    ref = simulate(scene, solver, scene.params().replace(**{param: truth}), plan, progress=False)
+    rec = Records(time=ref.gauges.time, eta=ref.gauges.eta, x=ref.gauges.x, source="twin")
+    fit = calibrate(scene, solver, rec, (param,), start={param: start}, plan=plan, max_iter=5, progress=True, **kw)
+    h = fit.history
+    print(f"\n{solver} twin: {param} {h[param]}, loss {h['loss']}, stopped {fit.stopped}")
+    assert h["loss"][-1] <= 0.1 * h["loss"][0]  # an order of magnitude
+    assert abs(fit.values[param] - truth) <= 0.2 * abs(start - truth)  # most of the way
+    if tmp_path is not None:
+        import h5py
+
+        path = write_calibration(fit, tmp_path / "twin-calibration.h5")
+        with h5py.File(path) as f:
+            assert float(f[f"fit/{param}"][()]) == pytest.approx(fit.values[param])
+            assert f["history/loss"].shape == f[f"history/grad_{param}"].shape == (fit.iterations + 1,)
+            assert "run/gauges/eta" in f
+    return fit
+
+
+def test_grid_twin_recovers_friction(tmp_path):
+    """Grid, box starting 3 cm under the SWL (friction acts from the release), gauge at
+    0.25 m, 0.2 s: records with mu = 0.66, start at 0.2."""
+    _twin("rans", _twin_scene(-0.03, 0.25, 0.2), "friction", 0.66, 0.2, tmp_path)
+
+
+@pytest.mark.slow  # open: beyond CI's budget and not yet converging (below)
+def test_sph_twin_recovers_alpha():
+    """SPH, aerial start, gauge at 0.2 m, 0.2 s: records with alpha = 0.07, start at 0.02.
+
+    Measured (2 cores, busy): 100 s to the first gradient, ~95 s an iteration; the loss
+    fell 0.00214 -> 0.00126 cm^2 in the first L-BFGS step (alpha 0.02 -> 0.040) but the
+    gradient there was 214x the first: over 2,340 steps the particle adjoint may be
+    dominated by the chaotic part. To check against central differences at alpha = 0.04
+    before this is claimed; the CI check of d/d(alpha) is tests/test_sph.py's dam break."""
+    _twin("sph", _twin_scene(0.01, 0.2, 0.2, height=0.3), "alpha", 0.07, 0.02)
