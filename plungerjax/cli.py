@@ -1,4 +1,4 @@
-"""The `plungerjax` command: cases, show, run, export."""
+"""The `plungerjax` command: cases, show, run, sweep, calibrate, export."""
 
 from __future__ import annotations
 
@@ -100,6 +100,88 @@ def cmd_run(args) -> int:
     return 0
 
 
+SWEEP_FLAGS = {"drop_height": "start", "mu": "friction", "alpha": "alpha", "density": "density", "depth": "depth"}
+
+
+def cmd_sweep(args) -> int:
+    from .plots import plot_sweep
+    from .sweep import parse_values, sweep, table1_sweep
+
+    out = Path(args.out)
+    progress = False if args.quiet else None
+    if args.table1:
+        results = table1_sweep(args.solver, resolution=args.resolution or "coarse", precision=args.precision,
+                               t_end=args.t_end, progress=progress, out=out)
+        for length, sw in results.items():
+            png = plot_sweep([sw], out / f"table1-L{round(100 * length)}-{args.solver}-sweep.png")
+            print(f"wrote {png}")
+        print(f"wrote {out / f'table1-{args.solver}.csv'}")
+        return 0
+    axes = {SWEEP_FLAGS[k]: parse_values(getattr(args, k), k.replace("_", "-"))
+            for k in SWEEP_FLAGS if getattr(args, k) is not None}
+    if not axes:
+        raise SceneError("sweep", "no axis", "at least one of --drop-height, --mu, --alpha, --density, --depth "
+                         "(or --table1)")
+    scene = load_scene(args.case)
+    sw = sweep(scene, args.solver, mode="zip" if args.zip else "product", resolution=args.resolution,
+               precision=args.precision, t_end=args.t_end, batch_size=args.batch_size, progress=progress, out=out,
+               on_failure="mark", **axes)
+    h5 = out / f"{scene.name}-{args.solver}-sweep.h5"
+    print(f"wrote {h5}")
+    print(f"wrote {plot_sweep([sw], out / f'{scene.name}-{args.solver}-sweep.png')}")
+    for i, why in sw.failed.items():
+        print(f"member {i} failed: {why}", file=sys.stderr)
+    return 1 if sw.failed else 0
+
+
+def load_scene(spec: str):
+    from .scene import load
+
+    return load(spec)
+
+
+def _parse_pairs(spec: str | None, what: str) -> dict:
+    if not spec:
+        return {}
+    out = {}
+    for item in spec.split(","):
+        name, sep, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise SceneError(what, item, "name=value pairs separated by commas (e.g. mu=0.2,alpha=0.02)") from None
+        if not sep:
+            raise SceneError(what, item, "name=value pairs separated by commas")
+    return out
+
+
+def cmd_calibrate(args) -> int:
+    from .calibrate import calibrate, write_calibration
+    from .io import read_records
+    from .plan import plan
+
+    scene = load_scene(args.case)
+    if args.t_end is not None:
+        scene = scene.replace(run=dataclasses.replace(scene.run, t_end=args.t_end))
+    records = read_records(args.records, scene.gauges.x)
+    window = None
+    if args.window:
+        try:
+            t0, t1 = (float(v) for v in args.window.split(":"))
+        except ValueError:
+            raise SceneError("--window", args.window, "T0:T1 in seconds") from None
+        window = (t0, t1)
+    p = plan(scene, args.solver, resolution=args.resolution, precision=args.precision)
+    fit = calibrate(scene, args.solver, records, args.param, start=_parse_pairs(args.start, "--start"), plan=p,
+                    optimizer=args.optimizer, max_iter=args.max_iter, window=window,
+                    progress=not args.quiet)
+    path = write_calibration(fit, Path(args.out) / f"{scene.name}-calibration.h5")
+    print(f"wrote {path}")
+    print(f"stopped: {fit.stopped} after {fit.iterations} iterations, loss {fit.loss:.6g} cm^2, {fit.wall_s:.1f} s")
+    print(" ".join(f"{n}={v:.6g}" for n, v in fit.values.items()))
+    return 0
+
+
 def cmd_export(args) -> int:
     from .io import read_result, write_gauges_csv
 
@@ -149,6 +231,40 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--density-diffusion", type=float, metavar="DELTA",
                    help="SPH: delta-SPH coefficient (default 0, the paper's scheme; 0.1 typical)")
     r.set_defaults(func=cmd_run)
+
+    w = sub.add_parser("sweep", help="run a sweep of one case as one vmapped computation")
+    w.add_argument("case", nargs="?", default=DEFAULT_CASE, help=case_help)
+    w.add_argument("--solver", choices=("rans", "sph"), default="rans")
+    w.add_argument("--drop-height", metavar="SPEC", help="initial box bottom above the SWL [m]: START:STOP:COUNT or a,b,c")
+    w.add_argument("--mu", metavar="SPEC", help="box friction coefficient values")
+    w.add_argument("--alpha", metavar="SPEC", help="SPH artificial viscosity values")
+    w.add_argument("--density", metavar="SPEC", help="box density values [kg/m^3]")
+    w.add_argument("--depth", metavar="SPEC", help="still-water depth values [m] (grid solver)")
+    w.add_argument("--zip", action="store_true", help="pair the axes element by element (default: their product)")
+    w.add_argument("--table1", action="store_true", help="all 19 Table 1 tests (grid, coarse by default)")
+    w.add_argument("--resolution", choices=sorted(PRESETS))
+    w.add_argument("--precision", choices=("float32", "float64"))
+    w.add_argument("--t-end", type=float, help="duration [s]")
+    w.add_argument("--batch-size", type=int, help="members per vmapped batch (default: what fits 4 GiB)")
+    w.add_argument("--out", default="results", help="output folder (default: results)")
+    w.add_argument("--quiet", action="store_true")
+    w.set_defaults(func=cmd_sweep)
+
+    k = sub.add_parser("calibrate", help="fit mu and/or alpha to gauge records by gradient descent")
+    k.add_argument("case", help=case_help)
+    k.add_argument("--solver", choices=("rans", "sph"), default="rans")
+    k.add_argument("--param", required=True, help="parameters to fit: mu, alpha, offset (comma list)")
+    k.add_argument("--records", required=True, metavar="FILE", help="gauge records (CSV time,x1,x2,... or results .h5)")
+    k.add_argument("--start", metavar="PAIRS", help="initial values, e.g. mu=0.2,alpha=0.02")
+    k.add_argument("--window", metavar="T0:T1", help="time window of the misfit [s]")
+    k.add_argument("--optimizer", choices=("lbfgs", "adam"), default="lbfgs")
+    k.add_argument("--max-iter", type=int, default=30)
+    k.add_argument("--resolution", choices=sorted(PRESETS))
+    k.add_argument("--precision", choices=("float32", "float64"), default="float64")
+    k.add_argument("--t-end", type=float, help="duration [s]")
+    k.add_argument("--out", default="results", help="output folder (default: results)")
+    k.add_argument("--quiet", action="store_true")
+    k.set_defaults(func=cmd_calibrate)
 
     e = sub.add_parser("export", help="export a results file")
     e.add_argument("file", help="a results file (.h5)")

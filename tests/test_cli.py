@@ -65,3 +65,22 @@ def test_run_writes_results_and_figure_then_export(tmp_path, capsys):
 def test_console_script_help():
     r = subprocess.run([sys.executable, "-m", "plungerjax.cli", "run", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "--solver" in r.stdout and "--resume" in r.stdout
+
+
+def test_sweep_and_calibrate_commands_refuse_bad_input(tmp_path, capsys):
+    """No run starts: SPH depth sweeps, malformed value specs, records without the
+    scene's gauges, alpha on the grid."""
+    from plungerjax.cli import main
+
+    assert main(["sweep", "L10H10P3", "--solver", "sph", "--depth", "0.10,0.12", "--out", str(tmp_path)]) == 1
+    assert "sweep.depth" in capsys.readouterr().err
+    assert main(["sweep", "L10H10P3", "--drop-height", "0:0.03", "--out", str(tmp_path)]) == 1
+    assert "START:STOP:COUNT" in capsys.readouterr().err
+    rec = tmp_path / "rec.csv"
+    rec.write_text("time,0.4\n0,0\n0.1,0.001\n")
+    assert main(["calibrate", "L10H10P3", "--param", "mu", "--records", str(rec), "--out", str(tmp_path)]) == 1
+    assert "missing column for gauge x = 0.85" in capsys.readouterr().err
+    rec.write_text("time,0.4,0.85\n0,0,0\n0.1,0.001,0\n")
+    assert main(["calibrate", "L10H10P3", "--param", "alpha", "--records", str(rec), "--out", str(tmp_path)]) == 1
+    assert "sph solver" in capsys.readouterr().err
+    assert not list(tmp_path.glob("*.h5"))
