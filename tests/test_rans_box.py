@@ -89,7 +89,7 @@ T_FLOAT = 2.5  # [s] heave periods ~0.5 s: several, and the radiated waves gone
 
 
 @pytest.mark.slow
-@pytest.mark.slow  # 80 s of CI to confirm a known defect; benchmarks/grid_validation.py runs it
+@pytest.mark.slow  # 80 s of CI to confirm a known defect; `pytest -m slow` runs it
 @pytest.mark.xfail(strict=True, reason="known defect (issue notes): rho_b = 500 rests at a draft of "
                    "0.0601 m, not 0.050 (+20%); rho_b = 100 goes NaN at t = 0.1 s")
 @pytest.mark.parametrize("density", [500.0, 100.0])
