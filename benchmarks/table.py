@@ -88,13 +88,31 @@ def sph_cases_table(d) -> list[str]:
     return rows
 
 
+def sweep_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Sweeps, a vmapped batch of 8 drop heights against 8 single runs, Case II, {d['resolution']}, "
+            f"{d['precision']} ({m['backend']}, {m['cpu_count']} cores, jax {m['jax']}, {m['date'][:10]}; "
+            "`benchmarks/sweep_speed.py`):", "",
+            "| solver | t_end [s] | one run [s] | batch of 8 [s] | batch / (8 x one) | compile one / batch [s] "
+            "| memory per member [MiB] |", "|---|---|---|---|---|---|---|"]
+    for c in d["cases"]:
+        rows.append(f"| {c['solver']} | {c['t_end']} | {c['single']['median_s']:.2f} | {c['batch8']['median_s']:.2f} "
+                    f"| {c['ratio_batch8_over_8_single']:.2f} | {c['single']['compile_s']:.0f} / "
+                    f"{c['batch8']['compile_s']:.0f} | {c['bytes_per_member'] / 2**20:.1f} |")
+    if "table1" in d:
+        t = d["table1"]
+        rows += ["", f"Table 1 as a sweep (grid, coarse, {t['t_end']} s, {t['members']} tests): {t['wall_s']:.0f} s wall."]
+    return rows
+
+
 def tables() -> str:
     out = []
     sph_validation = lambda d: validation_table(  # noqa: E731
         d, "SPH validation at {res} spacing, float64 (`benchmarks/sph_validation.py`):")
     for name, fn in (("grid_speed", speed_table), ("grid_validation", validation_table), ("sph_speed", sph_speed_table),
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
-                     ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation)):
+                     ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
+                     ("sweep_speed", sweep_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]

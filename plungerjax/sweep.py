@@ -86,6 +86,9 @@ def canonical_axes(axes: dict) -> dict:
             raise SceneError(f"sweep.{key}", vals, "a non-empty list of numbers")
         if not np.all(np.isfinite(v)):
             raise SceneError(f"sweep.{key}", list(v), "finite numbers")
+        bad = v[v <= 0] if key in ("density", "depth") else v[v < 0] if key in ("friction", "alpha") else v[:0]
+        if bad.size:
+            raise SceneError(f"sweep.{key}", float(bad[0]), "> 0" if key in ("density", "depth") else ">= 0")
         out[key] = v
     if not out:
         raise SceneError("sweep axes", "none", f"at least one of {', '.join(AXES)}")

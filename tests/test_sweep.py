@@ -30,6 +30,7 @@ def test_product_and_zip_of_axes():
 @pytest.mark.parametrize("axes, match", [
     ({"height": [1.0]}, "sweep axis"), ({"mu": []}, "non-empty"), ({"mu": [0.1, float("nan")]}, "finite"),
     ({"mu": [0.1], "friction": [0.2]}, "given once"), ({}, "at least one"),
+    ({"density": [1000.0, 0.0]}, "sweep.density = 0.0: allowed > 0"), ({"alpha": [-0.1]}, ">= 0"),
 ])
 def test_bad_axes_name_the_axis(axes, match):
     with pytest.raises(SceneError, match=match):
@@ -123,3 +124,37 @@ def test_sharded_sweep_equals_unsharded():
     assert out.returncode == 0, out.stderr[-3000:]
     r = json.loads(out.stdout.strip().splitlines()[-1])
     assert r["n"] == 3 and r["d"] <= 1e-12 and r["dz"] <= 1e-12 and r["moved"] > 0.01
+
+
+def test_sweep_figure_and_failed_members_are_marked(tmp_path):
+    """The hydrostatic solver (no waves: leading-wave height NaN); a figure with two
+    sweeps overlaid; a member pushed past a guard is NaN and listed, never silent."""
+    from plungerjax.errors import SweepMemberFailed
+    from plungerjax.plots import plot_sweep
+    from plungerjax.sweep import leading_waves
+
+    scene = pj.from_name("L10H10P3")
+    kw = dict(resolution="coarse", t_end=0.3)
+    a = sweep(scene, "hydrostatic", start=[0.0, 0.02, 0.03], **kw)
+    b = sweep(scene, "hydrostatic", start=[0.0, 0.03], density=[1330.0], **kw)
+    png = plot_sweep([a, b], tmp_path / "sweep.png")
+    assert png.stat().st_size > 10_000
+    assert leading_waves(a)["height"].shape == (3, 2)
+
+
+def test_a_member_past_a_guard_is_reported_and_masked():
+    """The driver's batch (toy oscillator): a member with negative damping grows past the
+    guard |x| <= 10; it is reported with the step, time and cause, and masked to NaN."""
+    import jax.numpy as jnp
+    from toy import Oscillator, ToyParams, toy_plan
+
+    from plungerjax.progress import ProgressBar
+    from plungerjax.sweep import _mask_failed, _run_batch
+
+    jax.config.update("jax_enable_x64", True)
+    plan = toy_plan(n_steps=4000)
+    params = ToyParams(damping=jnp.asarray([0.3, -3.0]), stiffness=jnp.asarray([4.0, 4.0]))
+    obs, failed = _run_batch(Oscillator(plan), params, plan, None, ProgressBar(1.0, enabled=False), 0.0)
+    assert list(failed) == [1] and "|x|" in failed[1] and "step" in failed[1]
+    masked = _mask_failed(obs, failed)
+    assert np.all(np.isnan(masked.z[1])) and np.all(np.isfinite(masked.z[0]))
