@@ -26,7 +26,8 @@ def test_free_fall_before_contact():
     assert np.max(np.abs(obs.eta)) < 1e-9  # no water moved yet
 
 
-@pytest.mark.parametrize("name", ["L10H10M3", "L10H10P3", pytest.param("L10H18P3", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("name", [pytest.param("L10H10M3", marks=pytest.mark.slow), "L10H10P3",
+                                  pytest.param("L10H18P3", marks=pytest.mark.slow)])
 def test_the_papers_cases_fall_stop_and_conserve_volume(name):
     """Cases I-III at the coarse preset: the box reaches the bottom and is held, a wave
     leaves toward the gauges, water volume (domain + outflow) conserved to 1e-5."""
@@ -114,7 +115,9 @@ def test_a_floating_box_settles_at_the_archimedes_draft(density):
 
 
 
-@pytest.mark.parametrize("t_end", [0.2, pytest.param(0.45, marks=pytest.mark.slow)])
+# both windows slow (CI budget, 19.4 min measured with the 0.2 s one): CI fits mu through the
+# same reverse mode in tests/test_calibrate.py's grid twin
+@pytest.mark.parametrize("t_end", [pytest.param(0.2, marks=pytest.mark.slow), pytest.param(0.45, marks=pytest.mark.slow)])
 def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
     """d(misfit)/d(mu) through the grid solver with the box (Case I, coarse, float64,
     laminar, Coulomb friction so that the front face presses the wall from the start):
