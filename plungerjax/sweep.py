@@ -195,12 +195,31 @@ def _take(tree, idx):
     return jax.tree_util.tree_map(lambda a: a[idx], tree)
 
 
-def _run_batch(solver, params, plan, sharding, bar, t_done: float):
-    """One batch: vmapped chunks; returns (obs with leading member axis, {member: reason})."""
+def _vectorized(f):
+    return jax.jit(jax.vmap(f))
+
+
+def _one_by_one(f):
+    """Like jit(vmap(f)), but the members run one after another through one compiled f."""
+    jf = jax.jit(f)
+
+    def g(*args):
+        n = jax.tree_util.tree_leaves(args[-1])[0].shape[0]
+        outs = [jf(*_take(args, i)) for i in range(n)]
+        return jax.tree_util.tree_map(lambda *a: jnp.stack(a), *outs)
+
+    return g
+
+
+def _run_batch(solver, params, plan, sharding, bar, t_done: float, strategy: str = "vmap"):
+    """One batch in chunks of time, the members vmapped (or, strategy "loop", one after
+    another through the same compiled chunk); returns (obs with a leading member axis,
+    {member: reason it stopped})."""
     limits = guard_limits(solver, _take(params, 0))
     params = _place(params, sharding)
-    init = jax.jit(jax.vmap(solver.init))
-    record = jax.jit(jax.vmap(lambda s, p: _record(solver, s, p)))
+    batched = _vectorized if strategy == "vmap" else _one_by_one
+    init = batched(solver.init)
+    record = batched(lambda s, p: _record(solver, s, p))
     state = init(params)
     first_obs, first_guard = record(state, params)
     parts, guards = [jax.tree_util.tree_map(lambda a: np.asarray(a)[:, None], first_obs)], [first_guard]
@@ -208,7 +227,7 @@ def _run_batch(solver, params, plan, sharding, bar, t_done: float):
     done = 0
     for n in _chunk_plan(plan):
         if n not in compiled:
-            compiled[n] = jax.jit(jax.vmap(_chunk_fn(solver, n, plan.steps_per_output)))
+            compiled[n] = batched(_chunk_fn(solver, n, plan.steps_per_output))
         state, (obs, guard) = compiled[n](state, params)
         parts.append(jax.tree_util.tree_map(np.asarray, obs))
         guards.append(guard)
@@ -243,19 +262,23 @@ def _mask_failed(obs, failed: dict):
 def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, resolution=None, precision=None,
           t_end=None, batch_size: int | None = None, n_devices: int | None = None, on_failure: str = "raise",
           progress=None, out=None, base_params: Params | None = None, switches: dict | None = None,
-          labels=(), **axes) -> SweepResult:
+          labels=(), strategy: str = "vmap", **axes) -> SweepResult:
     """Run the members of a sweep of `scene` (module docstring); returns a `SweepResult`.
 
     axes: name=values for the swept parameters (AXES, or the aliases drop_height, mu).
     plan: a plan to share (default: the envelope scene's, from resolution/precision/t_end
     and the physics `switches`). on_failure: "raise" (SimulationDiverged naming the member)
-    or "mark". out: a folder that receives `<scene>-<solver>-sweep.h5`.
+    or "mark". out: a folder that receives `<scene>-<solver>-sweep.h5`. strategy: "vmap"
+    (one batched computation) or "loop" (the members one after another through one
+    compiled chunk: faster on a few CPU cores, benchmarks/sweep_speed.py).
     """
     from .plan import plan as make_plan
     from .solver import get_solver
 
     if on_failure not in ("raise", "mark"):
         raise SceneError("on_failure", on_failure, "'raise' or 'mark'")
+    if strategy not in ("vmap", "loop"):
+        raise SceneError("strategy", strategy, "'vmap' or 'loop'")
     values = members(canonical_axes(axes), mode)
     n = len(next(iter(values.values())))
     env = envelope_scene(scene, values)
@@ -285,7 +308,8 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
             idx_run = np.concatenate([idx, np.full(pad, idx[-1])])
             sharding = _sharding(n_dev) if len(idx_run) % n_dev == 0 and n_dev > 1 else None
             used = max(used, n_dev if sharding is not None else 1)
-            obs, bad = _run_batch(sol, _take(params, idx_run), plan, sharding, bar, b * plan.t_end)
+            obs, bad = _run_batch(sol, _take(params, idx_run), plan, sharding if strategy == "vmap" else None, bar,
+                                  b * plan.t_end, strategy)
             obs_parts.append(_take(obs, slice(0, len(idx))))
             failed.update({lo + i: why for i, why in bad.items() if i < len(idx)})
             if failed and on_failure == "raise":

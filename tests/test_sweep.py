@@ -158,3 +158,14 @@ def test_a_member_past_a_guard_is_reported_and_masked():
     assert list(failed) == [1] and "|x|" in failed[1] and "step" in failed[1]
     masked = _mask_failed(obs, failed)
     assert np.all(np.isnan(masked.z[1])) and np.all(np.isfinite(masked.z[0]))
+
+
+def test_loop_strategy_equals_vmap():
+    """strategy="loop" (one compiled chunk, members in turn) gives the vmapped result."""
+    jax.config.update("jax_enable_x64", True)
+    scene = pj.from_name("L10H10P3")
+    kw = dict(resolution="coarse", precision="float64", t_end=0.3, start=[0.0, 0.03], density=[800.0, 1330.0])
+    a = sweep(scene, "hydrostatic", **kw)
+    b = sweep(scene, "hydrostatic", strategy="loop", **kw)
+    np.testing.assert_allclose(np.asarray(b.result.body.z), np.asarray(a.result.body.z), rtol=0, atol=1e-12)
+    assert b.n == 4
