@@ -105,6 +105,7 @@ SWEEP_FLAGS = {"drop_height": "start", "mu": "friction", "alpha": "alpha", "dens
 
 def cmd_sweep(args) -> int:
     from .plots import plot_sweep
+    from .scene import load
     from .sweep import parse_values, sweep, table1_sweep
 
     out = Path(args.out)
@@ -122,7 +123,7 @@ def cmd_sweep(args) -> int:
     if not axes:
         raise SceneError("sweep", "no axis", "at least one of --drop-height, --mu, --alpha, --density, --depth "
                          "(or --table1)")
-    scene = load_scene(args.case)
+    scene = load(args.case)
     sw = sweep(scene, args.solver, mode="zip" if args.zip else "product", resolution=args.resolution,
                precision=args.precision, t_end=args.t_end, batch_size=args.batch_size, progress=progress, out=out,
                on_failure="mark", strategy=args.strategy, **axes)
@@ -132,12 +133,6 @@ def cmd_sweep(args) -> int:
     for i, why in sw.failed.items():
         print(f"member {i} failed: {why}", file=sys.stderr)
     return 1 if sw.failed else 0
-
-
-def load_scene(spec: str):
-    from .scene import load
-
-    return load(spec)
 
 
 def _parse_pairs(spec: str | None, what: str) -> dict:
@@ -159,8 +154,9 @@ def cmd_calibrate(args) -> int:
     from .calibrate import calibrate, write_calibration
     from .io import read_records
     from .plan import plan
+    from .scene import load
 
-    scene = load_scene(args.case)
+    scene = load(args.case)
     if args.t_end is not None:
         scene = scene.replace(run=dataclasses.replace(scene.run, t_end=args.t_end))
     records = read_records(args.records, scene.gauges.x)

@@ -397,6 +397,8 @@ def table1_sweep(solver: str = "rans", *, resolution="coarse", precision=None, t
     writes `table1-L<cm>-<solver>-sweep.h5` per length and `table1-<solver>.csv`."""
     from .scene import TABLE1, from_name
 
+    if solver != "rans":
+        raise SceneError("solver", solver, "rans for the Table 1 sweep (SPH cannot sweep depth yet)")
     groups: dict = {}
     for name in TABLE1:
         s = from_name(name)
@@ -405,8 +407,6 @@ def table1_sweep(solver: str = "rans", *, resolution="coarse", precision=None, t
     for length, scenes in sorted(groups.items()):
         depth = [s.water.depth for s in scenes]
         start = [s.box.start for s in scenes]
-        if solver == "sph":
-            raise SceneError("solver", solver, "rans for the Table 1 sweep (SPH cannot sweep depth yet)")
         base = scenes[0].replace(name=f"table1-L{round(100 * length)}")
         results[length] = sweep(base, solver, mode="zip", resolution=resolution, precision=precision, t_end=t_end,
                                 progress=progress, on_failure=on_failure, labels=[s.name for s in scenes],

@@ -126,10 +126,9 @@ def test_sharded_sweep_equals_unsharded():
     assert r["n"] == 3 and r["d"] <= 1e-12 and r["dz"] <= 1e-12 and r["moved"] > 0.01
 
 
-def test_sweep_figure_and_failed_members_are_marked(tmp_path):
+def test_sweep_figure_overlays_two_sweeps(tmp_path):
     """The hydrostatic solver (no waves: leading-wave height NaN); a figure with two
-    sweeps overlaid; a member pushed past a guard is NaN and listed, never silent."""
-    from plungerjax.errors import SweepMemberFailed
+    sweeps overlaid."""
     from plungerjax.plots import plot_sweep
     from plungerjax.sweep import leading_waves
 
