@@ -13,21 +13,10 @@ from .plan import PRESETS, SOLVERS
 DEFAULT_CASE = "L10H10P3"
 
 
-PAPER_SNAPSHOTS = (0.2, 0.32, 0.4, 0.6, 0.8)  # [s] the times of the paper's field figures
+def _scene(spec: str, resolution=None, t_end=None, frames=None):
+    from .paper import figure_scene
 
-
-def _scene(spec: str, resolution=None, t_end=None):
-    from .scene import load
-
-    scene = load(spec)
-    run = scene.run
-    if resolution is not None:
-        run = dataclasses.replace(run, resolution=resolution)
-    if t_end is not None:
-        run = dataclasses.replace(run, t_end=t_end)
-    if not run.snapshots:
-        run = dataclasses.replace(run, snapshots=tuple(t for t in PAPER_SNAPSHOTS if t <= run.t_end))
-    return scene.replace(run=run)
+    return figure_scene(spec, resolution, t_end, frames)
 
 
 def cmd_cases(args) -> int:
@@ -76,7 +65,7 @@ def cmd_run(args) -> int:
     from .plots import plot_result, plot_snapshot
     from .simulate import simulate
 
-    scene = _scene(args.case, args.resolution, args.t_end)
+    scene = _scene(args.case, args.resolution, args.t_end, frames=args.frames)
     trajectory = None
     if args.trajectory:
         if args.solver != "sph":
@@ -178,6 +167,33 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def cmd_figures(args) -> int:
+    import json
+
+    from .io import atomic_path, read_result
+    from .paper import case_numbers, comparison_rows, markdown_table
+    from .plots import paper_figures
+
+    groups: dict[str, list] = {}
+    for path in args.files:
+        if not Path(path).is_file():
+            raise SceneError("FILE", path, "an existing results file (.h5)")
+        r = read_result(path)
+        groups.setdefault(r.scene.name, []).append(r)
+    out = Path(args.out)
+    for name, results in groups.items():
+        written = paper_figures(results, out, animation=not args.no_animation)
+        table = out / f"{name}-numbers.md"
+        with atomic_path(table) as tmp:
+            Path(tmp).write_text(markdown_table(comparison_rows(results)) + "\n")
+        numbers = out / f"{name}-numbers.json"
+        with atomic_path(numbers) as tmp:
+            Path(tmp).write_text(json.dumps([case_numbers(r) for r in results], indent=1, default=float) + "\n")
+        for p in [*written, table, numbers]:
+            print(f"wrote {p}")
+    return 0
+
+
 def cmd_export(args) -> int:
     from .io import read_result, write_gauges_csv
 
@@ -217,6 +233,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--t-end", type=float, help="duration [s] (default: the scene's, 2 s)")
     r.add_argument("--precision", choices=("float32", "float64"))
     r.add_argument("--out", default="results", help="output folder (default: results)")
+    r.add_argument("--frames", type=float, metavar="DT",
+                   help="also snapshot the fields every DT seconds (frames for `plungerjax figures --animate`)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--checkpoint-every", type=int, default=10, metavar="N",
                    help="write a state checkpoint every N chunks (0: never; default 10)")
@@ -264,6 +282,12 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--out", default="results", help="output folder (default: results)")
     k.add_argument("--quiet", action="store_true")
     k.set_defaults(func=cmd_calibrate)
+
+    f = sub.add_parser("figures", help="the paper's figures and numbers from results files (grid and SPH overlaid)")
+    f.add_argument("files", nargs="+", metavar="FILE", help="results files (.h5), any cases and solvers")
+    f.add_argument("--out", default="results/figures", help="output folder (default: results/figures)")
+    f.add_argument("--no-animation", action="store_true", help="skip the GIF")
+    f.set_defaults(func=cmd_figures)
 
     e = sub.add_parser("export", help="export a results file")
     e.add_argument("file", help="a results file (.h5)")

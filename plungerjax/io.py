@@ -42,6 +42,8 @@ from .solver import FORCE_NAMES
 
 UNITS = {"time": "s", "eta": "m", "z": "m", "w": "m s^-1", "forces": "N m^-1", "water_volume": "m^2",
          "t_stop": "s", "x": "m"}
+FIELD_UNITS = {"F": "1", "p": "Pa", "u": "m s^-1", "w": "m s^-1", "k": "m^2 s^-2", "eps": "m^2 s^-3",
+               "x": "m", "z": "m"}
 
 
 def _version() -> str:
@@ -158,7 +160,7 @@ def write_result_into(f, result: Result) -> None:
     fl = f.create_group("fields")
     _dataset(fl, "time", result.field_time, "s")
     for name, v in result.fields.items():
-        _dataset(fl, name, v, UNITS.get(name, "1"))
+        _dataset(fl, name, v, FIELD_UNITS.get(name, "1"))
 
 
 def read_result(path: str | os.PathLike) -> Result:

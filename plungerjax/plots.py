@@ -144,3 +144,331 @@ def plot_sweep(sweeps, path) -> Path:
     fig.suptitle(f"{sweeps[0].result.scene.name}: sweep of {', '.join(axes_names)} "
                  f"({sweeps[0].result.plan.resolution}, {sweeps[0].n} members)")
     return _save(fig, path)
+
+
+# ------------------------------------------------------------ the paper's figures
+#
+# Each takes the results of one case from one or more solvers (grid and SPH overlaid or
+# side by side) and writes one PNG. `paper_figures` writes the whole set for a case.
+
+MODEL_NAMES = {"rans": "RANS/VOF (grid)", "sph": "SPH"}
+MODEL_STYLE = {"rans": dict(color="tab:blue", ls="-"), "sph": dict(color="tab:orange", ls="--")}
+FLOW_TIMES = (0.2, 0.4, 0.6, 0.8)  # [s] the paper's pressure/velocity and turbulence figures
+SURFACE_TIME = 0.32  # [s] the paper's free-surface snapshots (Figs. 2a, 6a, 10a)
+FLOW_WINDOW = 0.6  # [m] the figures show the flume up to this distance from the end wall
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _label(result) -> str:
+    return f"{MODEL_NAMES.get(result.solver, result.solver)}, {result.plan.resolution}"
+
+
+def _box_bottom(result, t: float) -> float:
+    return float(np.interp(t, np.asarray(result.body.time), np.asarray(result.body.z)))
+
+
+def _draw_box(ax, result, t: float) -> None:
+    import matplotlib.patches
+
+    box = result.scene.box
+    if box is not None:
+        ax.add_patch(matplotlib.patches.Rectangle((0, _box_bottom(result, t)), box.length, box.height,
+                                                  facecolor="0.55", edgecolor="k", lw=0.8, zorder=5))
+
+
+def _snapshot_index(result, t: float, tol: float = 0.006):
+    """Index of the snapshot at t (within tol seconds), or None."""
+    times = np.asarray(result.field_time)
+    if times.size == 0:
+        return None
+    k = int(np.argmin(np.abs(times - t)))
+    return k if abs(times[k] - t) <= tol else None
+
+
+def _cell_centres(plan):
+    return (np.arange(plan.nx) + 0.5) * plan.dx, (np.arange(plan.nz) + 0.5) * plan.dz
+
+
+def _frame_axes(ax, result, x_max: float) -> None:
+    ax.set_xlim(0, x_max)
+    ax.set_ylim(0, result.plan.height)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x from the end wall [m]")
+    ax.set_ylabel("z [m]")
+
+
+def plot_displacement(results, path) -> Path:
+    """Box bottom against time, the models overlaid (paper Figs. 2b, 6b, 10b)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
+    first = results[0]
+    for r in results:
+        ax.plot(np.asarray(r.body.time), 100 * np.asarray(r.body.z), label=_label(r), **MODEL_STYLE.get(r.solver, {}))
+        if float(r.body.t_stop) >= 0:
+            ax.axvline(float(r.body.t_stop), lw=0.8, color=MODEL_STYLE.get(r.solver, {}).get("color", "k"), ls=":")
+    ax.axhline(100 * first.scene.water.depth, color="0.4", ls=":", lw=1, label="still-water level")
+    ax.set_xlabel("time since release [s]")
+    ax.set_ylabel("box bottom above the flume bottom [cm]")
+    ax.set_title(f"{first.scene.name}: box displacement (dotted verticals: bottom stop)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def plot_gauge_comparison(results, path) -> Path:
+    """eta(t) at each gauge, the models overlaid (paper Figs. 3, 7, 13)."""
+    from .gauges import leading_wave
+
+    plt = _pyplot()
+    x_g = np.asarray(results[0].gauges.x)
+    fig, axs = plt.subplots(len(x_g), 1, figsize=(7, 2.6 * len(x_g)), sharex=True, squeeze=False,
+                            constrained_layout=True)
+    for g, x in enumerate(x_g):
+        ax = axs[g, 0]
+        for r in results:
+            t, eta = np.asarray(r.gauges.time), np.asarray(r.gauges.eta[:, g])
+            H, _, _ = leading_wave(t, eta, r.scene.water.depth)
+            ax.plot(t, 100 * eta, label=f"{_label(r)}: H/h = {H:.2f}", **MODEL_STYLE.get(r.solver, {}))
+        ax.axhline(0, color="0.6", lw=0.6)
+        ax.set_ylabel(r"$\eta$ [cm]")
+        ax.set_title(f"x = {x:.2f} m", fontsize=9, loc="left")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    axs[-1, 0].set_xlabel("time since release [s]")
+    fig.suptitle(f"{results[0].scene.name}: free-surface elevation at the gauges")
+    return _save(fig, path)
+
+
+def _draw_surface(ax, r, k, color="tab:blue", x_max: float = 1.0) -> None:
+    """Water of one snapshot: the grid's F >= 1/2 region, or the SPH particles."""
+    if "F" in r.fields:
+        x, z = _cell_centres(r.plan)
+        F = np.asarray(r.fields["F"][k])
+        ax.contourf(x, z, F.T, levels=[0.5, 1.5], colors=[color], alpha=0.55)
+        ax.contour(x, z, F.T, levels=[0.5], colors="k", linewidths=0.8)
+    else:
+        ax.scatter(np.asarray(r.fields["x"][k]), np.asarray(r.fields["z"][k]), color=color, linewidths=0,
+                   s=_particle_size(ax, ax.figure, x_max, r.plan.dp))
+
+
+def plot_free_surfaces(results, path, t: float = SURFACE_TIME) -> Path:
+    """The free surface and box of each model at t (paper Figs. 2a, 6a, 10a)."""
+    plt = _pyplot()
+    fig, axs = plt.subplots(len(results), 1, figsize=(9, 2.3 * len(results) + 0.4), squeeze=False,
+                            constrained_layout=True)
+    for ax, r in zip(axs[:, 0], results):
+        k = _snapshot_index(r, t)
+        if k is None:
+            ax.text(0.5, 0.5, f"no snapshot at t = {t} s", transform=ax.transAxes, ha="center")
+        else:
+            _draw_surface(ax, r, k, color=MODEL_STYLE.get(r.solver, {}).get("color", "tab:blue"),
+                          x_max=min(r.plan.length, 1.0))
+            _draw_box(ax, r, float(np.asarray(r.field_time)[k]))
+        ax.axhline(r.scene.water.depth, color="0.4", ls=":", lw=0.8)
+        _frame_axes(ax, r, min(r.plan.length, 1.0))
+        ax.set_title(f"{_label(r)}: t = {t:.2f} s", fontsize=9, loc="left")
+    fig.suptitle(f"{results[0].scene.name}: free surface and box")
+    return _save(fig, path)
+
+
+def _binned_velocity(x, z, u, w, spacing, x_max, height):
+    """Particle velocities averaged on a lattice of `spacing` (for arrows comparable to the grid's)."""
+    nx, nz = int(np.ceil(x_max / spacing)), int(np.ceil(height / spacing))
+    i = np.clip((x / spacing).astype(int), 0, nx - 1)
+    j = np.clip((z / spacing).astype(int), 0, nz - 1)
+    keep = x < x_max
+    n = np.zeros((nx, nz))
+    su, sw = np.zeros((nx, nz)), np.zeros((nx, nz))
+    np.add.at(n, (i[keep], j[keep]), 1)
+    np.add.at(su, (i[keep], j[keep]), u[keep])
+    np.add.at(sw, (i[keep], j[keep]), w[keep])
+    xc, zc = (np.arange(nx) + 0.5) * spacing, (np.arange(nz) + 0.5) * spacing
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ub, wb = np.where(n > 0, su / n, np.nan), np.where(n > 0, sw / n, np.nan)
+    return xc, zc, ub, wb
+
+
+ARROW_SPACING = 0.02  # [m] velocity arrows on this lattice, both models
+
+
+def _flow_panel(ax, r, k, norm, cmap, x_max):
+    """Pressure (colour) and velocity (arrows) of one snapshot; returns the mappable."""
+    f = r.fields
+    if "F" in f:
+        x, z = _cell_centres(r.plan)
+        F = np.asarray(f["F"][k])
+        p = np.ma.masked_where(F < 0.5, np.asarray(f["p"][k]))
+        im = ax.pcolormesh(x, z, p.T, shading="auto", cmap=cmap, norm=norm)
+        ax.contour(x, z, F.T, levels=[0.5], colors="k", linewidths=0.7)
+        step_x = max(1, int(round(ARROW_SPACING / r.plan.dx)))
+        step_z = max(1, int(round(ARROW_SPACING / r.plan.dz)))
+        u = np.where(F >= 0.5, np.asarray(f["u"][k]), np.nan)[::step_x, ::step_z]
+        w = np.where(F >= 0.5, np.asarray(f["w"][k]), np.nan)[::step_x, ::step_z]
+        X, Z = np.meshgrid(x[::step_x], z[::step_z], indexing="ij")
+    else:
+        xp, zp = np.asarray(f["x"][k]), np.asarray(f["z"][k])
+        size = _particle_size(ax, ax.figure, x_max, r.plan.dp)
+        im = ax.scatter(xp, zp, c=np.asarray(f["p"][k]), s=size, cmap=cmap, norm=norm, linewidths=0)
+        xc, zc, u, w = _binned_velocity(xp, zp, np.asarray(f["u"][k]), np.asarray(f["w"][k]), ARROW_SPACING,
+                                        x_max, r.plan.height)
+        X, Z = np.meshgrid(xc, zc, indexing="ij")
+    keep = X < x_max
+    ax.quiver(X[keep], Z[keep], u[keep], w[keep], angles="xy", scale_units="xy", scale=10.0, width=0.002,
+              color="k")
+    _draw_box(ax, r, float(np.asarray(r.field_time)[k]))
+    return im
+
+
+def pressure_range(results) -> tuple[float, float]:
+    """The pressure colour range [Pa] of a case: 0 to twice the hydrostatic pressure at the
+    bottom, 2 rho g h (the slamming peaks under the box go past it: the colour bar says so),
+    one scale for every model and time."""
+    from .scene import RHO_WATER, G
+
+    return 0.0, 2.0 * RHO_WATER * G * results[0].scene.water.depth
+
+
+def _particle_size(ax, fig, x_max: float, dp: float) -> float:
+    """Marker area [pt^2] of a particle dp wide on these axes."""
+    width_pt = ax.get_position().width * fig.get_figwidth() * 72.0
+    return max(0.3, (0.9 * dp * width_pt / x_max) ** 2)
+
+
+def plot_flow(results, path, times=FLOW_TIMES) -> Path:
+    """Pressure contours and velocity vectors at `times`, one row per model, one colour
+    scale for the case (paper Figs. 4, 5, 8, 9, 11, 12). Arrows: 0.1 m/s per cm."""
+    import matplotlib.colors
+
+    plt = _pyplot()
+    norm = matplotlib.colors.Normalize(*pressure_range(results))
+    fig, axs = plt.subplots(len(times), len(results), figsize=(5.2 * len(results), 2.0 * len(times) + 0.8),
+                            squeeze=False, constrained_layout=True)
+    im = None
+    for j, r in enumerate(results):
+        x_max = min(r.plan.length, FLOW_WINDOW)
+        for i, t in enumerate(times):
+            ax = axs[i, j]
+            k = _snapshot_index(r, t)
+            if k is None:
+                ax.text(0.5, 0.5, f"no snapshot at t = {t} s", transform=ax.transAxes, ha="center")
+            else:
+                im = _flow_panel(ax, r, k, norm, "viridis", x_max)
+            _frame_axes(ax, r, x_max)
+            ax.set_title(f"{_label(r)}: t = {t:.1f} s", fontsize=8, loc="left")
+    if im is not None:
+        fig.colorbar(im, ax=axs, label="pressure [Pa]", shrink=0.6, extend="max")
+    fig.suptitle(f"{results[0].scene.name}: pressure and velocity (arrow 1 cm = 0.1 m/s)")
+    return _save(fig, path)
+
+
+def turbulence_intensity(k):
+    """sqrt(2 k / 3) [m/s]: the rms of one velocity component in isotropic turbulence
+    (our reading of the paper's "turbulence intensity (m/s)", Fig. 14)."""
+    return np.sqrt(2.0 * np.maximum(np.asarray(k), 0.0) / 3.0)
+
+
+def plot_turbulence(result, path, times=FLOW_TIMES) -> Path:
+    """Turbulence intensity of the grid model at `times`, one colour scale (paper Fig. 14)."""
+    import matplotlib.colors
+
+    if "k" not in result.fields:
+        raise ValueError(f"plot_turbulence: the {result.solver} results carry no k field (grid solver only)")
+    plt = _pyplot()
+    x, z = _cell_centres(result.plan)
+    ks = [_snapshot_index(result, t) for t in times]
+    water = [(np.asarray(result.fields["F"][k]) >= 0.5) for k in ks if k is not None]
+    tis = [turbulence_intensity(result.fields["k"][k]) for k in ks if k is not None]
+    hi = max([float(ti[m].max()) for ti, m in zip(tis, water) if m.any()] + [1e-6])
+    norm = matplotlib.colors.Normalize(0.0, hi)
+    x_max = min(result.plan.length, FLOW_WINDOW)
+    fig, axs = plt.subplots(len(times), 1, figsize=(6.5, 2.0 * len(times) + 0.8), squeeze=False,
+                            constrained_layout=True)
+    im = None
+    for ax, t, k in zip(axs[:, 0], times, ks):
+        if k is None:
+            ax.text(0.5, 0.5, f"no snapshot at t = {t} s", transform=ax.transAxes, ha="center")
+        else:
+            F = np.asarray(result.fields["F"][k])
+            ti = np.ma.masked_where(F < 0.5, turbulence_intensity(result.fields["k"][k]))
+            im = ax.pcolormesh(x, z, ti.T, shading="auto", cmap="magma", norm=norm)
+            ax.contour(x, z, F.T, levels=[0.5], colors="w", linewidths=0.7)
+            _draw_box(ax, result, float(np.asarray(result.field_time)[k]))
+        _frame_axes(ax, result, x_max)
+        ax.set_title(f"t = {t:.1f} s", fontsize=8, loc="left")
+    if im is not None:
+        fig.colorbar(im, ax=axs, label=r"turbulence intensity $\sqrt{2k/3}$ [m/s]", shrink=0.6)
+    fig.suptitle(f"{result.scene.name}: turbulence intensity, {_label(result)}")
+    return _save(fig, path)
+
+
+def animate(results, path, fps: int = 8, dpi: int = 70) -> Path:
+    """GIF of the free surface and box of each model through the snapshots (written atomically)."""
+    from PIL import Image
+
+    from .io import atomic_path
+
+    plt = _pyplot()
+    times = np.asarray(results[0].field_time)
+    if times.size < 2:
+        raise ValueError(f"animate: {results[0].scene.name} has {times.size} snapshot(s); "
+                         "run with --frames DT for an animation")
+    fig, axs = plt.subplots(len(results), 1, figsize=(8, 2.1 * len(results) + 0.4), squeeze=False,
+                            constrained_layout=True, dpi=dpi)
+    frames = []
+    for t in times:
+        for ax, r in zip(axs[:, 0], results):
+            ax.clear()
+            k = _snapshot_index(r, t)
+            if k is not None:
+                _draw_surface(ax, r, k, color=MODEL_STYLE.get(r.solver, {}).get("color", "tab:blue"),
+                              x_max=min(r.plan.length, 1.0))
+                _draw_box(ax, r, float(np.asarray(r.field_time)[k]))
+            _frame_axes(ax, r, min(r.plan.length, 1.0))
+            ax.set_title(f"{_label(r)}: t = {t:.2f} s", fontsize=8, loc="left")
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        frames.append(Image.fromarray(rgba[..., :3]).convert("P", palette=Image.Palette.ADAPTIVE, colors=64))
+    plt.close(fig)
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / fps),
+                       loop=0, optimize=True)
+    return path
+
+
+def _n_frames(result) -> int:
+    """Snapshots besides the paper's figure times (frames asked for with --frames)."""
+    paper = np.asarray((*FLOW_TIMES, SURFACE_TIME))
+    times = np.asarray(result.field_time)
+    return int(sum(np.min(np.abs(paper - t)) > 1e-6 for t in times))
+
+
+def paper_figures(results, out, animation: bool = True) -> list[Path]:
+    """Every figure of the paper for one case from the results of one or more models:
+    displacement, gauges, free surface at 0.32 s, pressure/velocity, turbulence (grid),
+    and the animation (when the runs carry frames). Returns the paths written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = sorted(results, key=lambda r: (r.solver != "rans", r.solver))
+    names = {r.scene.name for r in results}
+    if len(names) != 1:
+        raise ValueError(f"paper_figures: results of one case expected, got {sorted(names)}")
+    name = names.pop()
+    paths = [plot_displacement(results, out / f"{name}-displacement.png"),
+             plot_gauge_comparison(results, out / f"{name}-gauges.png")]
+    with_fields = [r for r in results if r.fields]
+    if with_fields:
+        paths.append(plot_free_surfaces(with_fields, out / f"{name}-surface.png"))
+        paths.append(plot_flow(with_fields, out / f"{name}-flow.png"))
+        paths += [plot_turbulence(r, out / f"{name}-turbulence.png") for r in with_fields if "k" in r.fields]
+        if animation and all(_n_frames(r) >= 4 for r in with_fields):
+            paths.append(animate(with_fields, out / f"{name}.gif"))
+    return paths

@@ -1,0 +1,270 @@
+"""The numbers Yim et al. (2008) report, and ours computed from results files beside them.
+
+`case_numbers(result)` gives, for one run: the leading-wave height over depth, crest and
+arrival times at each gauge, the box's stop time, the Reynolds and Froude numbers, and
+the normal and shear forces on the box's top, front and bottom faces at t = 0.4 s (the
+paper's Case III table). `comparison_table(results)` puts several runs and the paper's
+values side by side as rows for a table (markdown or CSV).
+
+Reynolds and Froude numbers: the paper gives ranges (Re 2.3e4 to 5.9e4, Fr 0.22 to 0.42)
+without saying how it defines them. The definition that reproduces them here is the box's
+mean speed through the water, V = (entry level - stop level) / (stop time - entry time)
+(entry: when the bottom meets the still-water level, or release for a submerged start),
+with Re = V L / nu (box length L) and Fr = V / sqrt(g h). For Case I it gives ~2.2e4 and
+~0.22 (the bottom of the paper's ranges). Other readings are reported beside it (the
+largest box speed, and the free-fall entry speed), so a reader can judge.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SceneError
+from .gauges import leading_wave
+from .scene import NU_WATER, RHO_WATER, G
+
+# What the paper reports (read from its text and figures; per metre of flume width).
+PAPER = {
+    "L10H10P3": {"H_over_h": {0.40: 0.40, 0.85: 0.30}},  # Fig. 7, "about 0.4 and 0.3"
+    "L10H18P3": {  # Case III at t = 0.4 s (text): normal force [N/m] and shear / normal
+        "force_normal": {"top": 26.6, "front": 78.6, "bottom": 156.0},
+        "shear_over_normal": {"top": 0.0021, "front": 0.0071, "bottom": 0.0025},
+    },
+    "ranges": {"reynolds": (2.3e4, 5.9e4), "froude": (0.22, 0.42)},
+}
+FORCE_TIME = 0.4  # [s] the paper's face-force table (Case III)
+PAPER_SNAPSHOTS = (0.2, 0.32, 0.4, 0.6, 0.8)  # [s] the times of the paper's field figures
+FRAME_EVERY = 0.04  # [s] default animation frame interval of `run_case`
+C_D = 0.09  # eddy viscosity nu_t = C_d k^2 / eps (PHYSICS.md, Eq. 5)
+
+
+def _entry(result):
+    """(time, bottom level) when the box meets the still water (release if submerged)."""
+    t, z = np.asarray(result.body.time, float), np.asarray(result.body.z, float)
+    h = result.scene.water.depth
+    if z[0] <= h:
+        return t[0], z[0]
+    k = int(np.argmax(z <= h))
+    if z[k] > h:
+        return float("nan"), float("nan")
+    # linear interpolation between the records around the crossing
+    t0, t1, z0, z1 = t[k - 1], t[k], z[k - 1], z[k]
+    return float(t0 + (h - z0) * (t1 - t0) / (z1 - z0)), h
+
+
+def flow_numbers(result) -> dict:
+    """Reynolds and Froude numbers of the box's descent through the water (module docstring)."""
+    box, h = result.scene.box, result.scene.water.depth
+    t, z, w = (np.asarray(a, float) for a in (result.body.time, result.body.z, result.body.w))
+    t_stop = float(result.body.t_stop)
+    t_in, z_in = _entry(result)
+    if t_stop > t_in:
+        V = (z_in - float(np.interp(t_stop, t, z))) / (t_stop - t_in)
+    else:
+        V = float("nan")
+    w_max = float(np.max(-w))
+    # the speed at impact: the last record before the bottom meets the water
+    entry_speed = float(-w[max(int(np.searchsorted(t, t_in, side="right")) - 1, 0)]) if np.isfinite(t_in) else float("nan")
+    re = lambda v: v * box.length / NU_WATER
+    fr = lambda v: v / np.sqrt(G * h)
+    return {"mean_speed_in_water": V, "reynolds": re(V), "froude": fr(V),
+            "max_speed": w_max, "reynolds_max_speed": re(w_max), "froude_max_speed": fr(w_max),
+            "entry_time": t_in, "entry_speed": entry_speed}
+
+
+def _grid_face_forces(result, k) -> dict:
+    """Normal and shear force [N/m] on the box's top, front and bottom faces from the
+    grid snapshot k: pressure (and the wall shear rho (nu + nu_t) u_t / d, a no-slip
+    estimate from the free-slip tangential velocity of the first cell at distance d)
+    of the cells just outside each face, weighted by their water fraction."""
+    plan, box = result.plan, result.scene.box
+    f = {n: np.asarray(result.fields[n][k], float) for n in ("F", "p", "u", "w", "k", "eps")}
+    t = float(np.asarray(result.field_time)[k])
+    zb = float(np.interp(t, np.asarray(result.body.time), np.asarray(result.body.z)))
+    W = float(np.interp(t, np.asarray(result.body.time), np.asarray(result.body.w)))
+    dx, dz = plan.dx, plan.dz
+    xc, zc = (np.arange(plan.nx) + 0.5) * dx, (np.arange(plan.nz) + 0.5) * dz
+    nu_t = C_D * f["k"] ** 2 / np.maximum(f["eps"], 1e-12)
+    on_box = (xc < box.length)
+    beside = (zc > zb) & (zc < zb + box.height)
+
+    out = {}
+    # top: the cells whose centres lie within one cell above the top face
+    j = int(np.searchsorted(zc, zb + box.height))
+    # bottom: the cells whose centres lie within one cell below the bottom face
+    jb = int(np.searchsorted(zc, zb)) - 1
+    # front: the first column of cells beyond x = L
+    i = int(np.searchsorted(xc, box.length))
+    rows = {"top": (np.s_[on_box, j] if j < plan.nz else None, "u", zc[min(j, plan.nz - 1)] - zb - box.height, dx),
+            "bottom": (np.s_[on_box, jb] if jb >= 0 else None, "u", zb - zc[max(jb, 0)], dx),
+            "front": (np.s_[i, beside] if i < plan.nx else None, "w", xc[min(i, plan.nx - 1)] - box.length, dz)}
+    for name, (sl, comp, d, width) in rows.items():
+        if sl is None:
+            out[name] = dict(normal=0.0, shear_molecular=0.0, shear_effective=0.0)
+            continue
+        water = np.clip(f["F"][sl], 0.0, 1.0)
+        u_t = f[comp][sl] - (W if comp == "w" else 0.0)
+        normal = float(np.sum(f["p"][sl] * water) * width)
+        d = max(float(d), 1e-9)
+        shear_mol = float(np.sum(RHO_WATER * NU_WATER * np.abs(u_t) / d * water) * width)
+        shear_eff = float(np.sum(RHO_WATER * (NU_WATER + nu_t[sl]) * np.abs(u_t) / d * water) * width)
+        out[name] = dict(normal=normal, shear_molecular=shear_mol, shear_effective=shear_eff)
+    return out
+
+
+def _sph_face_forces(result, k) -> dict:
+    """Normal force [N/m] on the box's faces from the SPH snapshot k: the mean pressure of
+    the water particles within 1.5 dp of each face, per dp-long segment, integrated along
+    the face (segments without water count as air, p = 0). No shear (free-slip particles)."""
+    plan, box = result.plan, result.scene.box
+    x, z, p = (np.asarray(result.fields[n][k], float) for n in ("x", "z", "p"))
+    t = float(np.asarray(result.field_time)[k])
+    zb = float(np.interp(t, np.asarray(result.body.time), np.asarray(result.body.z)))
+    band, dp = 1.5 * plan.dp, plan.dp
+
+    def integrate(along, across_ok, lo, hi):
+        edges = np.arange(lo, hi + 0.5 * dp, dp)
+        total = 0.0
+        for a, b in zip(edges[:-1], edges[1:]):
+            sel = across_ok & (along >= a) & (along < b)
+            if sel.any():
+                total += float(np.mean(p[sel])) * (b - a)
+        return total
+
+    top = (z > zb + box.height) & (z < zb + box.height + band)
+    bottom = (z < zb) & (z > zb - band)
+    front = (x > box.length) & (x < box.length + band)
+    nan = float("nan")
+    return {"top": dict(normal=integrate(x, top, 0.0, box.length), shear_molecular=nan, shear_effective=nan),
+            "front": dict(normal=integrate(z, front, zb, zb + box.height), shear_molecular=nan, shear_effective=nan),
+            "bottom": dict(normal=integrate(x, bottom, 0.0, box.length), shear_molecular=nan, shear_effective=nan)}
+
+
+def face_forces(result, t: float = FORCE_TIME) -> dict | None:
+    """{face: {normal, shear_molecular, shear_effective}} [N/m] at the snapshot at t, or None."""
+    from .plots import _snapshot_index
+
+    k = _snapshot_index(result, t)
+    if k is None or result.scene.box is None:
+        return None
+    return _grid_face_forces(result, k) if "F" in result.fields else _sph_face_forces(result, k)
+
+
+def case_numbers(result) -> dict:
+    """The paper's reported quantities, computed from one results file."""
+    h = result.scene.water.depth
+    gauges = {}
+    t = np.asarray(result.gauges.time)
+    for g, x in enumerate(np.asarray(result.gauges.x)):
+        H, t_crest, t_arrival = leading_wave(t, np.asarray(result.gauges.eta[:, g]), h)
+        gauges[round(float(x), 3)] = {"H_over_h": H, "crest_time": t_crest, "arrival_time": t_arrival}
+    t_stop = float(result.body.t_stop)
+    return {"case": result.scene.name, "solver": result.solver, "resolution": result.plan.resolution,
+            "gauges": gauges, "t_stop": t_stop if t_stop >= 0 else float("nan"),
+            "flow": flow_numbers(result), "faces": face_forces(result)}
+
+
+def _fmt(v, spec=".3g") -> str:
+    return "-" if v is None or (isinstance(v, float) and not np.isfinite(v)) else format(v, spec)
+
+
+def comparison_rows(results) -> list[list[str]]:
+    """Rows (header first) of ours beside the paper's numbers, one column per run."""
+    nums = [case_numbers(r) for r in results]
+    name = nums[0]["case"]
+    paper = PAPER.get(name, {})
+    head = ["quantity", "paper"] + [f"{n['solver']} ({n['resolution']})" for n in nums]
+    rows = [head]
+    for x in nums[0]["gauges"]:
+        ref = paper.get("H_over_h", {}).get(x)
+        rows.append([f"H/h at x = {x:.2f} m", _fmt(ref, ".2f") if ref else "-"]
+                    + [_fmt(n["gauges"][x]["H_over_h"], ".3f") for n in nums])
+        rows.append([f"crest time at x = {x:.2f} m [s]", "-"] + [_fmt(n["gauges"][x]["crest_time"], ".3f") for n in nums])
+        rows.append([f"arrival at x = {x:.2f} m [s]", "-"] + [_fmt(n["gauges"][x]["arrival_time"], ".3f") for n in nums])
+    rows.append(["box stop time [s]", "-"] + [_fmt(n["t_stop"], ".3f") for n in nums])
+    re_lo, re_hi = PAPER["ranges"]["reynolds"]
+    fr_lo, fr_hi = PAPER["ranges"]["froude"]
+    rows.append(["Re = V L / nu (V: mean speed in water)", f"{re_lo:.2g} to {re_hi:.2g} (all tests)"]
+                + [_fmt(n["flow"]["reynolds"], ".2e") for n in nums])
+    rows.append(["Fr = V / sqrt(g h)", f"{fr_lo} to {fr_hi} (all tests)"] + [_fmt(n["flow"]["froude"], ".3f") for n in nums])
+    rows.append(["Re, Fr with the largest box speed", "-"]
+                + [f"{_fmt(n['flow']['reynolds_max_speed'], '.2e')}, {_fmt(n['flow']['froude_max_speed'], '.2f')}"
+                   for n in nums])
+    for face in ("top", "front", "bottom"):
+        ref = paper.get("force_normal", {}).get(face)
+        rows.append([f"{face} normal force at {FORCE_TIME} s [N/m]", _fmt(ref, ".1f") if ref else "-"]
+                    + [_fmt(n["faces"][face]["normal"], ".1f") if n["faces"] else "-" for n in nums])
+        ref = paper.get("shear_over_normal", {}).get(face)
+        rows.append([f"{face} shear / normal (molecular; with nu_t)", _fmt(100 * ref, ".2f") + "%" if ref else "-"]
+                    + [_shear_ratio(n["faces"], face) for n in nums])
+    return rows
+
+
+def _shear_ratio(faces, face) -> str:
+    if not faces or not np.isfinite(faces[face]["shear_molecular"]) or faces[face]["normal"] == 0:
+        return "-"
+    f = faces[face]
+    return f"{100 * f['shear_molecular'] / abs(f['normal']):.2f}%; {100 * f['shear_effective'] / abs(f['normal']):.1f}%"
+
+
+def markdown_table(rows) -> str:
+    """Rows as a GitHub markdown table."""
+    lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
+    lines += ["| " + " | ".join(r) + " |" for r in rows[1:]]
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------ runs for the figures
+
+
+def figure_scene(spec: str, resolution=None, t_end=None, frames=None):
+    """The scene of `spec` (test name, case I/II/III or scene file) with the run settings
+    given, snapshotting the fields at the paper's figure times (when the scene names none)
+    and, with `frames` = DT, every DT seconds as well (animation frames)."""
+    from .scene import load
+
+    scene = load(spec)
+    run = scene.run
+    if resolution is not None:
+        run = dataclasses.replace(run, resolution=resolution)
+    if t_end is not None:
+        run = dataclasses.replace(run, t_end=t_end)
+    if not run.snapshots:
+        run = dataclasses.replace(run, snapshots=tuple(t for t in PAPER_SNAPSHOTS if t <= run.t_end))
+    if frames is not None:
+        run = dataclasses.replace(run, snapshots=_with_frames(run.snapshots, frames, run.t_end))
+    return scene.replace(run=run)
+
+
+def _with_frames(snapshots, every: float, t_end: float) -> tuple[float, ...]:
+    """The snapshot times plus one every `every` seconds from 0 to t_end."""
+    if not 0 < every <= t_end:
+        raise SceneError("frames", every, f"(0, t_end = {t_end}] s")
+    n = int(round(t_end / every))
+    frames = {round(k * every, 9) for k in range(n + 1) if k * every <= t_end + 1e-9}
+    return tuple(sorted(set(snapshots) | frames))
+
+
+def run_case(spec: str, solver: str = "rans", resolution=None, t_end=None, frames=FRAME_EVERY,
+             out="results", precision=None, progress=False):
+    """The results of one case for the figures: read from `out/<name>-<solver>.h5` when that
+    file holds exactly this run (same scene, run settings and precision), else run it
+    (writing that file). Returns the `Result`."""
+    from .io import read_result
+    from .plan import plan as make_plan
+    from .scenefile import scene_to_dict
+    from .simulate import simulate
+
+    scene = figure_scene(spec, resolution, t_end, frames)
+    p = make_plan(scene, solver, precision=precision)
+    path = Path(out) / f"{scene.name}-{solver}.h5"
+    if path.is_file():
+        old = read_result(path)
+        if (scene_to_dict(old.scene) == scene_to_dict(scene) and old.solver == solver
+                and old.plan.precision == p.precision):
+            return old
+    Path(out).mkdir(parents=True, exist_ok=True)
+    return simulate(scene, solver, plan=p, progress=progress, out=out)

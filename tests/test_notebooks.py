@@ -1,0 +1,62 @@
+"""Every notebook in notebooks/ runs at the coarse preset without an error (nbclient).
+
+The notebooks share one results folder, so the comparison notebook reads the runs the case
+notebooks wrote (as it does at the paper preset). CI's budget cuts the runs to 0.3 s
+(impact and the 0.2 s snapshot; the later panels say that no snapshot exists), the sweep
+to two members and the twin fit to one iteration: the physics of the full runs is tested
+in test_rans_box.py, test_sph.py and test_calibrate.py, and the notebooks' paper-preset
+outputs are committed.
+"""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NB_DIR = ROOT / "notebooks"
+CI_PARAMS = {"resolution": "coarse", "t_end": 0.3, "frames": 0.05, "n_drops": 2, "calib_t_end": 0.15,
+             "calib_iterations": 1}
+
+nbformat = pytest.importorskip("nbformat", reason="the test extra installs nbformat")
+pytest.importorskip("nbclient", reason="the test extra installs nbclient")
+
+
+def _build():
+    spec = importlib.util.spec_from_file_location("nb_build", NB_DIR / "build.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+BUILD = _build()
+
+
+def test_committed_notebooks_are_the_built_ones():
+    """notebooks/*.ipynb hold the cells build.py writes (outputs aside): edit build.py or
+    discussion.md, then run `python notebooks/build.py --execute`."""
+    for name, nb in BUILD.build().items():
+        committed = nbformat.read(NB_DIR / f"{name}.ipynb", as_version=4)
+        assert [c.source for c in committed.cells] == [c.source for c in nb.cells], name
+
+
+@pytest.fixture(scope="module")
+def shared(tmp_path_factory):
+    return tmp_path_factory.mktemp("notebooks")
+
+
+@pytest.mark.parametrize("name", BUILD.NOTEBOOKS)
+def test_notebook_runs_at_the_coarse_preset(name, shared):
+    nb = nbformat.read(NB_DIR / f"{name}.ipynb", as_version=4)
+    params = dict(CI_PARAMS, results_dir=str(shared / "results"), figures_dir=str(shared / "figures"))
+    nb = BUILD.inject(nb, **{k: v for k, v in params.items() if _declares(nb, k)})
+    BUILD.execute(nb, timeout=900)
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+              if o.get("output_type") == "error"]
+    assert not errors, json.dumps(errors)[:2000]
+
+
+def _declares(nb, name: str) -> bool:
+    cell = next(c for c in nb.cells if "parameters" in c.metadata.get("tags", []))
+    return any(line.split("=")[0].strip() == name for line in cell.source.splitlines() if "=" in line)

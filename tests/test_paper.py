@@ -1,0 +1,75 @@
+"""The paper's numbers and figures from results files (plungerjax/paper.py, plots.py)."""
+
+import json
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import plungerjax as pj
+from plungerjax.cli import main
+from plungerjax.io import BodySeries, Diagnostics, GaugeSeries, Result
+from plungerjax.paper import figure_scene, flow_numbers, run_case
+from plungerjax.scene import G
+
+
+def _descent(scene, speed):
+    """A box falling freely to the water, then at `speed` to the bottom (a synthetic record)."""
+    plan = pj.plan(scene, "hydrostatic", resolution="coarse")
+    t = np.arange(0, 1.0, 0.001)
+    z0, h = scene.water.depth + scene.box.start, scene.water.depth
+    t_in = np.sqrt(2 * scene.box.start / G)
+    z = np.where(t < t_in, z0 - G * t**2 / 2, np.maximum(h - speed * (t - t_in), 0.0))
+    w = np.where(t < t_in, -G * t, np.where(z > 0, -speed, 0.0))
+    t_stop = t_in + h / speed
+    j = lambda a: jnp.asarray(a)
+    body = BodySeries(time=j(t), z=j(z), w=j(w), forces=j(np.zeros((t.size, 4))), t_stop=j(t_stop))
+    gauges = GaugeSeries(time=j(t), eta=j(np.zeros((t.size, 2))), x=j([0.4, 0.85]))
+    return Result(gauges=gauges, body=body, diagnostics=Diagnostics(time=j(t), water_volume=j(t * 0), extra={}),
+                  fields={}, field_time=j([]), scene=scene, plan=plan, solver="hydrostatic")
+
+
+def test_reynolds_and_froude_of_a_known_descent():
+    """Re = V L / nu and Fr = V / sqrt(g h) with V the mean speed through the water: for a
+    box that meets the water at the free-fall time and then sinks at 0.4 m/s."""
+    scene = pj.from_name("L10H10P3")
+    n = flow_numbers(_descent(scene, 0.4))
+    assert n["entry_time"] == pytest.approx(np.sqrt(2 * 0.03 / G), abs=1e-3)
+    assert n["mean_speed_in_water"] == pytest.approx(0.4, rel=2e-3)
+    assert n["reynolds"] == pytest.approx(0.4 * 0.1 / 1e-6, rel=2e-3)
+    assert n["froude"] == pytest.approx(0.4 / np.sqrt(G * 0.1), rel=2e-3)
+    assert n["entry_speed"] == pytest.approx(np.sqrt(2 * G * 0.03), rel=0.02)
+
+
+def test_frames_add_snapshots_and_bad_frames_are_refused():
+    s = figure_scene("II", "coarse", 0.4, frames=0.1)
+    assert s.run.snapshots == (0.0, 0.1, 0.2, 0.3, 0.32, 0.4)
+    with pytest.raises(pj.SceneError, match="frames"):
+        figure_scene("II", "coarse", 0.4, frames=0.0)
+
+
+def test_grid_face_forces_balance_the_solvers_fluid_force_and_figures_are_written(tmp_path, capsys):
+    """Case II, coarse grid, 0.24 s (box in mid-water): the bottom-minus-top pressure force
+    from the snapshot's face cells is the solver's own fluid force within 10%; then
+    `plungerjax figures` writes every figure, the animation and the numbers."""
+    out = tmp_path / "res"
+    r = run_case("L10H10P3", "rans", resolution="coarse", t_end=0.24, frames=0.08, out=out)
+    assert run_case("L10H10P3", "rans", resolution="coarse", t_end=0.24, frames=0.08, out=out).version == r.version
+    from plungerjax.paper import face_forces
+
+    f = face_forces(r, t=0.24)
+    k = int(np.argmin(np.abs(np.asarray(r.body.time) - 0.24)))
+    fluid = float(r.body.forces[k, 0])
+    print(f"faces {f}, solver fluid force {fluid:.2f} N/m")
+    assert fluid > 30.0  # the box is decelerating in the water
+    assert (f["bottom"]["normal"] - f["top"]["normal"]) == pytest.approx(fluid, rel=0.10)
+    assert abs(f["front"]["normal"]) < f["bottom"]["normal"]
+    assert main(["figures", str(out / "L10H10P3-rans.h5"), "--out", str(tmp_path / "fig")]) == 0
+    names = {p.name for p in (tmp_path / "fig").iterdir()}
+    for stem in ("displacement", "gauges", "surface", "flow", "turbulence"):
+        assert f"L10H10P3-{stem}.png" in names
+    assert "L10H10P3.gif" in names and "L10H10P3-numbers.md" in names
+    numbers = json.loads((tmp_path / "fig" / "L10H10P3-numbers.json").read_text())
+    assert numbers[0]["solver"] == "rans" and numbers[0]["gauges"]["0.4"]["arrival_time"] > 0
+    assert main(["figures", str(tmp_path / "missing.h5")]) == 1
+    assert "FILE" in capsys.readouterr().err
