@@ -153,7 +153,11 @@ for key, results in runs.items():
         rows.append(f"| {key} | {r.solver} | {g1['H_over_h']:.3f} | {g2['H_over_h']:.3f} | "
                     f"{g2['H_over_h'] / g1['H_over_h']:.2f} | {g1['crest_time']:.2f} | {g2['crest_time']:.2f} | "
                     f"{n['t_stop']:.3f} | {n['flow']['reynolds']:.2g} | {n['flow']['froude']:.2f} |")
-display(Markdown("\\n".join(rows)))'''
+summary = "\\n".join(rows)
+display(Markdown(summary))
+per_case = "\\n\\n".join(f"Case {key} ({results[0].scene.name}):\\n\\n" + markdown_table(comparison_rows(results))
+                         for key, results in runs.items())
+(figures_dir / "numbers.md").write_text(summary + "\\n\\n" + per_case + "\\n")'''
 
 
 def compare_notebook(discussion: str) -> nbformat.NotebookNode:
@@ -168,6 +172,10 @@ def compare_notebook(discussion: str) -> nbformat.NotebookNode:
                           "Re = V L / nu and Fr = V / sqrt(g h) with V the box's mean speed through the water "
                           "(`plungerjax.paper`: the reading that reproduces the paper's ranges)."),
         new_code_cell(COMPARE_TABLE),
+        new_markdown_cell("## Each case in full: the paper's numbers beside ours\n\n"
+                          "Face forces at 0.4 s from the grid model only (the SPH solver records the total "
+                          "force on the box, `plungerjax.paper.face_forces` says why)."),
+        new_code_cell('display(Markdown(per_case))'),
         new_markdown_cell(discussion),
     ])
 
@@ -175,11 +183,11 @@ def compare_notebook(discussion: str) -> nbformat.NotebookNode:
 WALK_PARAMETERS = '''\
 # Parameters (tests/test_notebooks.py injects its own after this cell)
 resolution = "paper"   # spacing preset of the sweep
-t_end = 1.2            # [s] simulated time of the sweep
+t_end = 1.0            # [s] simulated time of the sweep (the crest passes 0.85 m by ~0.9 s)
 frames = 0.04          # (unused here: the case notebooks' parameter)
 results_dir = None
 figures_dir = None
-n_drops = 5            # drop heights in the sweep
+n_drops = 4            # drop heights in the sweep (-3 to +6 cm)
 calib_t_end = 0.2      # [s] window of the twin calibration (coarse, float64)
 calib_iterations = 5   # L-BFGS iterations at most'''
 
@@ -244,7 +252,9 @@ print(f"fitted mu = {fit.values['friction']:.4f} (truth 0.66, start 0.2) in {fit
       f"{fit.wall_s:.0f} s; loss {fit.history['loss'][0]:.3g} -> {fit.loss:.3g} cm^2; stopped: {fit.stopped}")
 write_calibration(fit, results_dir / "twin-calibration.h5")
 display(Image(filename=plot_history(fit, figures_dir / "twin-calibration.png", truth={"friction": 0.66})))
-assert fit.loss < fit.history["loss"][0], "the fit did not lower the misfit"'''
+# the twin's claims (CI runs this cell: tests/test_notebooks.py)
+assert fit.loss <= 0.1 * fit.history["loss"][0], "the misfit did not fall by an order of magnitude"
+assert abs(fit.values["friction"] - 0.66) <= 0.2 * abs(0.2 - 0.66), "mu did not move most of the way to 0.66"'''
 
 WALK_END = """\
 The same from the command line: `plungerjax export results/twin.h5 --gauges-csv records.csv`
@@ -270,6 +280,8 @@ def walkthrough_notebook() -> nbformat.NotebookNode:
 
 
 def _notebook(cells) -> nbformat.NotebookNode:
+    for i, c in enumerate(cells):
+        c.id = f"cell-{i:02d}"  # stable ids: rebuilding changes no line that did not change
     nb = new_notebook(cells=cells)
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.metadata["language_info"] = {"name": "python"}
@@ -321,6 +333,18 @@ def execute(nb, cwd: Path = HERE, timeout: int = 3600) -> nbformat.NotebookNode:
     return nb
 
 
+README = HERE.parent / "README.md"
+MARKERS = ("<!-- paper:begin -->", "<!-- paper:end -->")
+
+
+def update_readme(numbers: Path) -> None:
+    """Put numbers.md (written by compare_models at the paper preset) between the README's markers."""
+    text = README.read_text()
+    a, b = text.index(MARKERS[0]) + len(MARKERS[0]), text.index(MARKERS[1])
+    README.write_text(text[:a] + "\n" + numbers.read_text() + text[b:])
+    print(f"updated {README} from {numbers}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--execute", action="store_true", help="run the notebooks in place (outputs kept)")
@@ -341,6 +365,9 @@ def main(argv=None) -> int:
         nbformat.validate(nb)
         nbformat.write(nb, HERE / f"{name}.ipynb")
         print(f"wrote {HERE / f'{name}.ipynb'}")
+    numbers = HERE / "figures" / "paper" / "numbers.md"
+    if args.execute and "compare_models" in only and args.resolution in (None, "paper") and numbers.exists():
+        update_readme(numbers)
     return 0
 
 

@@ -76,81 +76,51 @@ def flow_numbers(result) -> dict:
 
 
 def _grid_face_forces(result, k) -> dict:
-    """Normal and shear force [N/m] on the box's top, front and bottom faces from the
-    grid snapshot k: pressure (and the wall shear rho (nu + nu_t) u_t / d, a no-slip
-    estimate from the free-slip tangential velocity of the first cell at distance d)
-    of the cells just outside each face, weighted by their water fraction."""
-    plan, box = result.plan, result.scene.box
-    f = {n: np.asarray(result.fields[n][k], float) for n in ("F", "p", "u", "w", "k", "eps")}
-    t = float(np.asarray(result.field_time)[k])
-    zb = float(np.interp(t, np.asarray(result.body.time), np.asarray(result.body.z)))
-    W = float(np.interp(t, np.asarray(result.body.time), np.asarray(result.body.w)))
-    dx, dz = plan.dx, plan.dz
-    xc, zc = (np.arange(plan.nx) + 0.5) * dx, (np.arange(plan.nz) + 0.5) * dz
-    nu_t = C_D * f["k"] ** 2 / np.maximum(f["eps"], 1e-12)
-    on_box = (xc < box.length)
-    beside = (zc > zb) & (zc < zb + box.height)
+    """Normal and shear force [N/m] on the box's top, front and bottom faces from the grid
+    snapshot k. Normal: the solver's own per-face pressure integrals (rans.box.BoxGrid.
+    face_forces: the cells each face crosses; their sum over bottom - top is the fluid
+    force the box feels). Shear, a diagnostic the paper also reports: rho (nu + nu_t) |u_t|
+    / d over the same cells, u_t the tangential water velocity relative to the face and
+    d = dz/2 (dx/2) the distance to the face; a no-slip estimate from the free-slip solution,
+    given with the molecular viscosity alone and with the eddy viscosity nu_t = C_d k^2/eps."""
+    from .rans.box import BoxGrid
 
+    plan, box = result.plan, result.scene.box
+    f = {n: np.asarray(result.fields[n][k], float) for n in ("p", "u", "w", "k", "eps")}
+    t = float(np.asarray(result.field_time)[k])
+    time = np.asarray(result.body.time)
+    zb = float(np.interp(t, time, np.asarray(result.body.z)))
+    W = float(np.interp(t, time, np.asarray(result.body.w)))
+    grid = BoxGrid(box.length, box.height, plan.nx, plan.nz, plan.dx, plan.dz, result.body.z.dtype)
+    normal = {n: float(v) for n, v in grid.face_forces(f["p"], zb).items()}
+    jb, jt = (int(j) for j in grid.crossing_rows(zb))
+    a, b = np.asarray(grid.a), np.asarray(grid.rows(zb))
+    nu = NU_WATER + C_D * f["k"] ** 2 / np.maximum(f["eps"], 1e-12)
+    wet = f["p"] != 0.0  # air cells hold p = 0
+    cells = {"bottom": (np.s_[:, jb], f["u"], a * plan.dx, plan.dz / 2),
+             "top": (np.s_[:, jt], f["u"], a * plan.dx, plan.dz / 2),
+             "front": (np.s_[grid.front, :], f["w"] - W, b * plan.dz, plan.dx / 2)}
     out = {}
-    # top: the cells whose centres lie within one cell above the top face
-    j = int(np.searchsorted(zc, zb + box.height))
-    # bottom: the cells whose centres lie within one cell below the bottom face
-    jb = int(np.searchsorted(zc, zb)) - 1
-    # front: the first column of cells beyond x = L
-    i = int(np.searchsorted(xc, box.length))
-    rows = {"top": (np.s_[on_box, j] if j < plan.nz else None, "u", zc[min(j, plan.nz - 1)] - zb - box.height, dx),
-            "bottom": (np.s_[on_box, jb] if jb >= 0 else None, "u", zb - zc[max(jb, 0)], dx),
-            "front": (np.s_[i, beside] if i < plan.nx else None, "w", xc[min(i, plan.nx - 1)] - box.length, dz)}
-    for name, (sl, comp, d, width) in rows.items():
-        if sl is None:
-            out[name] = dict(normal=0.0, shear_molecular=0.0, shear_effective=0.0)
-            continue
-        water = np.clip(f["F"][sl], 0.0, 1.0)
-        u_t = f[comp][sl] - (W if comp == "w" else 0.0)
-        normal = float(np.sum(f["p"][sl] * water) * width)
-        d = max(float(d), 1e-9)
-        shear_mol = float(np.sum(RHO_WATER * NU_WATER * np.abs(u_t) / d * water) * width)
-        shear_eff = float(np.sum(RHO_WATER * (NU_WATER + nu_t[sl]) * np.abs(u_t) / d * water) * width)
-        out[name] = dict(normal=normal, shear_molecular=shear_mol, shear_effective=shear_eff)
+    for name, (sl, u_t, width, d) in cells.items():
+        stress = RHO_WATER * np.abs(u_t[sl]) / d * wet[sl] * width
+        out[name] = {"normal": normal[name], "shear_molecular": float(np.sum(NU_WATER * stress)),
+                     "shear_effective": float(np.sum(nu[sl] * stress))}
     return out
 
 
-def _sph_face_forces(result, k) -> dict:
-    """Normal force [N/m] on the box's faces from the SPH snapshot k: the mean pressure of
-    the water particles within 1.5 dp of each face, per dp-long segment, integrated along
-    the face (segments without water count as air, p = 0). No shear (free-slip particles)."""
-    plan, box = result.plan, result.scene.box
-    x, z, p = (np.asarray(result.fields[n][k], float) for n in ("x", "z", "p"))
-    t = float(np.asarray(result.field_time)[k])
-    zb = float(np.interp(t, np.asarray(result.body.time), np.asarray(result.body.z)))
-    band, dp = 1.5 * plan.dp, plan.dp
-
-    def integrate(along, across_ok, lo, hi):
-        edges = np.arange(lo, hi + 0.5 * dp, dp)
-        total = 0.0
-        for a, b in zip(edges[:-1], edges[1:]):
-            sel = across_ok & (along >= a) & (along < b)
-            if sel.any():
-                total += float(np.mean(p[sel])) * (b - a)
-        return total
-
-    top = (z > zb + box.height) & (z < zb + box.height + band)
-    bottom = (z < zb) & (z > zb - band)
-    front = (x > box.length) & (x < box.length + band)
-    nan = float("nan")
-    return {"top": dict(normal=integrate(x, top, 0.0, box.length), shear_molecular=nan, shear_effective=nan),
-            "front": dict(normal=integrate(z, front, zb, zb + box.height), shear_molecular=nan, shear_effective=nan),
-            "bottom": dict(normal=integrate(x, bottom, 0.0, box.length), shear_molecular=nan, shear_effective=nan)}
-
-
 def face_forces(result, t: float = FORCE_TIME) -> dict | None:
-    """{face: {normal, shear_molecular, shear_effective}} [N/m] at the snapshot at t, or None."""
+    """{face: {normal, shear_molecular, shear_effective}} [N/m] at the snapshot at t (grid
+    solver), or None. The SPH solver records only the total force on the box particles:
+    a per-face split from the snapshot's particle pressures (the mean pressure of the water
+    within 1.5 dp of each face) was tried and matched hydrostatics at rest within 7-13%, but
+    in motion it is dominated by the pressure noise next to the repellent particles (Case
+    II at 0.4 s: front 267 N/m against the grid's 24), so it is not reported."""
     from .plots import _snapshot_index
 
     k = _snapshot_index(result, t)
-    if k is None or result.scene.box is None:
+    if k is None or result.scene.box is None or "F" not in result.fields:
         return None
-    return _grid_face_forces(result, k) if "F" in result.fields else _sph_face_forces(result, k)
+    return _grid_face_forces(result, k)
 
 
 def case_numbers(result) -> dict:

@@ -1,9 +1,24 @@
-"""Tests check accuracy in float64 (DESIGN.md); the solvers also run in float32."""
+"""Tests check accuracy in float64 (DESIGN.md); the solvers also run in float32.
 
+XLA's persistent compilation cache is on for the session, in a fresh temporary folder
+(removed at exit; nothing carries over between sessions): the run driver builds a new
+jitted chunk per `simulate` call, and tests and notebook kernels (which inherit the
+variable) compile the same chunks many times. Measured: a repeated coarse grid run
+17.7 s -> 2.9 s in one process, 20.7 s -> 8.3 s in a new one.
+"""
+
+import atexit
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
-import jax
+if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
+    _CACHE = tempfile.mkdtemp(prefix="plungerjax-xla-cache-")
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = _CACHE
+    atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
+
+import jax  # noqa: E402
 import pytest
 
 from plungerjax.validation import read_reference_csv

@@ -3,7 +3,10 @@
 The notebooks share one results folder, so the comparison notebook reads the runs the case
 notebooks wrote (as it does at the paper preset). CI's budget cuts the runs to 0.3 s
 (impact and the 0.2 s snapshot; the later panels say that no snapshot exists), the sweep
-to two members and the twin fit to one iteration: the physics of the full runs is tested
+to two members. The walkthrough's calibration is the grid twin of issue 6 as CI runs it
+(coarse, 0.2 s, at most 5 L-BFGS iterations; its last cell asserts the misfit falls by an
+order of magnitude and mu moves most of the way to the truth), so test_calibrate.py's copy
+of it is `slow`: one twin in CI, not two (~3 min each). The physics of the full runs is tested
 in test_rans_box.py, test_sph.py and test_calibrate.py, and the notebooks' paper-preset
 outputs are committed.
 """
@@ -16,8 +19,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 NB_DIR = ROOT / "notebooks"
-CI_PARAMS = {"resolution": "coarse", "t_end": 0.3, "frames": 0.05, "n_drops": 2, "calib_t_end": 0.15,
-             "calib_iterations": 1}
+CI_PARAMS = {"resolution": "coarse", "t_end": 0.3, "frames": 0.05, "n_drops": 2, "calib_t_end": 0.2,
+             "calib_iterations": 5}
 
 nbformat = pytest.importorskip("nbformat", reason="the test extra installs nbformat")
 pytest.importorskip("nbclient", reason="the test extra installs nbclient")

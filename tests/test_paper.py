@@ -50,7 +50,8 @@ def test_frames_add_snapshots_and_bad_frames_are_refused():
 
 def test_grid_face_forces_balance_the_solvers_fluid_force_and_figures_are_written(tmp_path, capsys):
     """Case II, coarse grid, 0.24 s (box in mid-water): the bottom-minus-top pressure force
-    from the snapshot's face cells is the solver's own fluid force within 10%; then
+    of the per-face integrals is the fluid force the solver applied in that step (2%: the
+    solver's is the secant over the step); then
     `plungerjax figures` writes every figure, the animation and the numbers."""
     out = tmp_path / "res"
     r = run_case("L10H10P3", "rans", resolution="coarse", t_end=0.24, frames=0.08, out=out)
@@ -62,7 +63,7 @@ def test_grid_face_forces_balance_the_solvers_fluid_force_and_figures_are_writte
     fluid = float(r.body.forces[k, 0])
     print(f"faces {f}, solver fluid force {fluid:.2f} N/m")
     assert fluid > 30.0  # the box is decelerating in the water
-    assert (f["bottom"]["normal"] - f["top"]["normal"]) == pytest.approx(fluid, rel=0.10)
+    assert (f["bottom"]["normal"] - f["top"]["normal"]) == pytest.approx(fluid, rel=0.02)
     assert abs(f["front"]["normal"]) < f["bottom"]["normal"]
     assert main(["figures", str(out / "L10H10P3-rans.h5"), "--out", str(tmp_path / "fig")]) == 0
     names = {p.name for p in (tmp_path / "fig").iterdir()}

@@ -84,6 +84,23 @@ class BoxGrid:
         in_box = jnp.clip(hi - lo, 0.0, self.dz) / self.dz
         return full[None, :] - self.a[:, None] * in_box[None, :]
 
+    def crossing_rows(self, Z):
+        """Row indices of the cells the bottom (z = Z) and top (z = Z + H) faces cross."""
+        nz = self.z_lo.shape[0]
+        row = lambda z: jnp.clip(jnp.floor(z / self.dz + 1e-9).astype(jnp.int32), 0, nz - 1)
+        return row(Z), row(Z + self.H)
+
+    def face_forces(self, p, Z):
+        """Normal pressure force [N/m] on the bottom, top and front faces of the box at
+        bottom Z (per face, the quantities `forces` sums): sum_i a_i dx p over the cells
+        each horizontal face crosses, and sum_j b_j dz p over the front column. Air cells
+        hold p = 0, so a dry face reads 0."""
+        jb, jt = self.crossing_rows(Z)
+        bottom = self.dx * jnp.sum(self.a * p[:, jb])
+        top = self.dx * jnp.sum(self.a * p[:, jt])
+        front = jnp.sum(self.rows(Z) * self.dz * p[self.front])
+        return {"bottom": bottom, "top": top, "front": front}
+
     def forces(self, p, Z, rate):
         """(F_z, F_x) [N/m] of the pressure field p (nx, nz) on the box at bottom Z.
 
