@@ -12,12 +12,13 @@ bytes of the batch over 8). Also the wall time of the coarse Table 1 sweep (--ta
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from _common import compile_and_time, write
+from _common import RESULTS, compile_and_time, write
 
 import plungerjax as pj
 from plungerjax.simulate import rollout
@@ -57,11 +58,14 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--t-end", type=float, default=0.3)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--solvers", default="rans,sph")
+    ap.add_argument("--solvers", default="rans,sph", help="'' keeps the batch-of-8 figures already in the JSON")
     ap.add_argument("--table1", action="store_true", help="also time the coarse Table 1 sweep (2 s, grid)")
     args = ap.parse_args()
-    data = {"cases": [measure(s, args.t_end, args.repeats) for s in args.solvers.split(",")],
-            "precision": "float32", "resolution": "coarse", "threads": "XLA default (all cores)"}
+    if args.solvers:
+        cases = [measure(s, args.t_end, args.repeats) for s in args.solvers.split(",")]
+    else:
+        cases = json.loads((RESULTS / "sweep_speed.json").read_text())["cases"]
+    data = {"cases": cases, "precision": "float32", "resolution": "coarse", "threads": "XLA default (all cores)"}
     if args.table1:
         t0 = time.perf_counter()
         res = table1_sweep("rans", resolution="coarse", progress=False)

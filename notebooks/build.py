@@ -187,7 +187,7 @@ t_end = 1.0            # [s] simulated time of the sweep (the crest passes 0.85 
 frames = 0.04          # (unused here: the case notebooks' parameter)
 results_dir = None
 figures_dir = None
-n_drops = 4            # drop heights in the sweep (-3 to +6 cm)
+n_drops = 4            # drop heights in the sweep (-3 to +3 cm)
 calib_t_end = 0.2      # [s] window of the twin calibration (coarse, float64)
 calib_iterations = 5   # L-BFGS iterations at most'''
 
@@ -215,7 +215,7 @@ from plungerjax.sweep import leading_waves, sweep, write_sweep
 from plungerjax.plots import plot_sweep
 
 scene = from_name("L10H10P3")
-drops = np.linspace(-0.03, 0.06, n_drops)  # [m] initial box bottom above the still water
+drops = np.linspace(-0.03, 0.03, n_drops)  # [m] initial box bottom above the still water (Table 1's range)
 sw = sweep(scene, "rans", resolution=resolution, t_end=t_end, strategy="loop", progress=False, start=drops)
 results_dir.mkdir(parents=True, exist_ok=True)
 write_sweep(sw, results_dir / "L10H10P3-rans-sweep.h5")
@@ -269,7 +269,15 @@ def walkthrough_notebook() -> nbformat.NotebookNode:
         new_markdown_cell(WALK_INTRO),
         new_code_cell(WALK_PARAMETERS, metadata={"tags": ["parameters"]}),
         new_code_cell(SETUP),
-        new_markdown_cell("## A sweep of drop heights (Case II, grid solver)"),
+        new_markdown_cell("## A sweep of drop heights (Case II, grid solver)\n\n"
+                          "Over Table 1's range, -3 to +3 cm. Higher drops fail at the paper grid: a +6 cm "
+                          "member stops with `SweepMemberFailed: sweep member 3 (start = 0.06): simulation "
+                          "diverged at step 924 (t = 0.42 s): CFL (per VOF sweep) = 0.52, limit <= 0.5`, and "
+                          "with a 0.8x shorter step (`dt_scale=0.8`) at t = 0.43 s with CFL 0.53: the water "
+                          "squeezed from under the box as the gap closes runs faster the finer the step "
+                          "(2.9 then 3.7 m/s), a squeeze-film jet that grows as the gap shrinks to the one cell "
+                          "of the bottom stop, not a time-step error. The run stops with the cause rather than "
+                          "returning a wrong answer; resolving it needs sub-stepped VOF advection (open)."),
         new_code_cell(WALK_SWEEP),
         new_markdown_cell("## Records: a twin run with mu = 0.66, written and read back as CSV"),
         new_code_cell(WALK_RECORDS),

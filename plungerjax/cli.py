@@ -57,6 +57,8 @@ def _switches(args) -> dict:
         sw["density_diffusion"] = args.density_diffusion
     if getattr(args, "trajectory", None):
         sw["box_motion"] = "prescribed"
+    if getattr(args, "dt_scale", None) is not None:
+        sw["dt_scale"] = args.dt_scale
     return sw
 
 
@@ -115,7 +117,7 @@ def cmd_sweep(args) -> int:
     scene = load(args.case)
     sw = sweep(scene, args.solver, mode="zip" if args.zip else "product", resolution=args.resolution,
                precision=args.precision, t_end=args.t_end, batch_size=args.batch_size, progress=progress, out=out,
-               on_failure="mark", strategy=args.strategy, **axes)
+               on_failure="mark", strategy=args.strategy, switches=_switches(args), **axes)
     h5 = out / f"{scene.name}-{args.solver}-sweep.h5"
     print(f"wrote {h5}")
     print(f"wrote {plot_sweep([sw], out / f'{scene.name}-{args.solver}-sweep.png')}")
@@ -194,6 +196,18 @@ def cmd_figures(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    """`python -m benchmarks` of the source checkout this package runs from."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    if not (root / "benchmarks" / "__main__.py").is_file():
+        raise SceneError("bench", str(root), "a source checkout with benchmarks/ (pip install -e . from a clone)")
+    cmd = [sys.executable, "-m", "benchmarks", *(["--quick"] if args.quick else []),
+           *(["--only", args.only] if args.only else [])]
+    return subprocess.call(cmd, cwd=root)
+
+
 def cmd_export(args) -> int:
     from .io import read_result, write_gauges_csv
 
@@ -232,6 +246,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--resolution", choices=sorted(PRESETS))
     r.add_argument("--t-end", type=float, help="duration [s] (default: the scene's, 2 s)")
     r.add_argument("--precision", choices=("float32", "float64"))
+    r.add_argument("--dt-scale", type=float, metavar="S", help="multiply the planned time step by S (default 1)")
     r.add_argument("--out", default="results", help="output folder (default: results)")
     r.add_argument("--frames", type=float, metavar="DT",
                    help="also snapshot the fields every DT seconds (frames for `plungerjax figures --animate`)")
@@ -259,6 +274,7 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--resolution", choices=sorted(PRESETS))
     w.add_argument("--precision", choices=("float32", "float64"))
     w.add_argument("--t-end", type=float, help="duration [s]")
+    w.add_argument("--dt-scale", type=float, metavar="S", help="multiply the planned time step by S (default 1)")
     w.add_argument("--batch-size", type=int, help="members per vmapped batch (default: what fits 4 GiB)")
     w.add_argument("--strategy", choices=("vmap", "loop"), default="vmap",
                    help="vmap: one batched computation; loop: members in turn through one compiled chunk "
@@ -288,6 +304,11 @@ def parser() -> argparse.ArgumentParser:
     f.add_argument("--out", default="results/figures", help="output folder (default: results/figures)")
     f.add_argument("--no-animation", action="store_true", help="skip the GIF")
     f.set_defaults(func=cmd_figures)
+
+    b = sub.add_parser("bench", help="run the benchmark suite (python -m benchmarks) of a source checkout")
+    b.add_argument("--quick", action="store_true", help="coarse and short, into benchmarks/results/quick/")
+    b.add_argument("--only", help="comma list of benchmark names")
+    b.set_defaults(func=cmd_bench)
 
     e = sub.add_parser("export", help="export a results file")
     e.add_argument("file", help="a results file (.h5)")

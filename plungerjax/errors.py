@@ -34,7 +34,14 @@ class SimulationDiverged(PlungerError, RuntimeError):
         self.step, self.time, self.quantity, self.value, self.limit = step, time, quantity, value, limit
         super().__init__(
             f"simulation diverged at step {step} (t = {time:.6g} s): {quantity} = {value:.6g}, limit {limit}"
+            f"{DT_HINT if quantity.split()[0] in STEP_LIMITED else ''}"
         )
+
+
+# guards that a shorter time step relieves, and what to say
+STEP_LIMITED = ("CFL", "Mach", "time", "density", "state")
+DT_HINT = ("; a shorter time step may cure it: plan(..., dt_scale=0.8) or --dt-scale 0.8 "
+           "(the plan's speed bound was exceeded)")
 
 
 class SweepMemberFailed(PlungerError, RuntimeError):

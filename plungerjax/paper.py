@@ -55,11 +55,28 @@ def _entry(result):
     return float(t0 + (h - z0) * (t1 - t0) / (z1 - z0)), h
 
 
+REST_SPEED = 0.01  # [m/s] a box slower than this from then on is at rest
+
+
+def rest_time(result) -> float:
+    """When the box stops: the solver's bottom stop when it has one, else the first time
+    after which its speed stays under REST_SPEED (a box held above the bottom, e.g. by
+    SPH particles trapped beneath it); NaN if neither."""
+    t_stop = float(result.body.t_stop)
+    if t_stop >= 0:
+        return t_stop
+    t, w = np.asarray(result.body.time, float), np.abs(np.asarray(result.body.w, float))
+    moving = np.flatnonzero(w >= REST_SPEED)
+    if moving.size == 0 or moving[-1] + 1 >= t.size:
+        return float("nan")
+    return float(t[moving[-1] + 1])
+
+
 def flow_numbers(result) -> dict:
     """Reynolds and Froude numbers of the box's descent through the water (module docstring)."""
     box, h = result.scene.box, result.scene.water.depth
     t, z, w = (np.asarray(a, float) for a in (result.body.time, result.body.z, result.body.w))
-    t_stop = float(result.body.t_stop)
+    t_stop = rest_time(result)
     t_in, z_in = _entry(result)
     if t_stop > t_in:
         V = (z_in - float(np.interp(t_stop, t, z))) / (t_stop - t_in)
@@ -132,8 +149,10 @@ def case_numbers(result) -> dict:
         H, t_crest, t_arrival = leading_wave(t, np.asarray(result.gauges.eta[:, g]), h)
         gauges[round(float(x), 3)] = {"H_over_h": H, "crest_time": t_crest, "arrival_time": t_arrival}
     t_stop = float(result.body.t_stop)
+    z_rest = float(np.interp(rest_time(result), np.asarray(result.body.time), np.asarray(result.body.z)))
     return {"case": result.scene.name, "solver": result.solver, "resolution": result.plan.resolution,
-            "gauges": gauges, "t_stop": t_stop if t_stop >= 0 else float("nan"),
+            "gauges": gauges, "t_stop": t_stop if t_stop >= 0 else float("nan"), "t_rest": rest_time(result),
+            "z_rest": z_rest,
             "flow": flow_numbers(result), "faces": face_forces(result)}
 
 
@@ -154,7 +173,10 @@ def comparison_rows(results) -> list[list[str]]:
                     + [_fmt(n["gauges"][x]["H_over_h"], ".3f") for n in nums])
         rows.append([f"crest time at x = {x:.2f} m [s]", "-"] + [_fmt(n["gauges"][x]["crest_time"], ".3f") for n in nums])
         rows.append([f"arrival at x = {x:.2f} m [s]", "-"] + [_fmt(n["gauges"][x]["arrival_time"], ".3f") for n in nums])
-    rows.append(["box stop time [s]", "-"] + [_fmt(n["t_stop"], ".3f") for n in nums])
+    rows.append(["box stop time at the bottom [s]", "< 0.4 (Case II)" if name == "L10H10P3" else "-"]
+                + [_fmt(n["t_stop"], ".3f") for n in nums])
+    rows.append(["box at rest: time [s], bottom above the flume's [mm]", "-"]
+                + [f"{_fmt(n['t_rest'], '.2f')}, {_fmt(1000 * n['z_rest'], '.1f')}" for n in nums])
     re_lo, re_hi = PAPER["ranges"]["reynolds"]
     fr_lo, fr_hi = PAPER["ranges"]["froude"]
     rows.append(["Re = V L / nu (V: mean speed in water)", f"{re_lo:.2g} to {re_hi:.2g} (all tests)"]

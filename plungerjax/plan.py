@@ -22,7 +22,9 @@ speeds the scene can produce, checked at run time by the driver's guards:
            dt <= 0.2 h / (c0 + u_max)               acoustic CFL
            dt <= 0.25 sqrt(h / g)                   body-force limit
 
-dt is then shortened so that an integer number of steps fills one output interval.
+The plan switch `dt_scale` multiplies that dt (a smaller step where a guard trips; the
+stability studies of benchmarks/ go past 1). dt is then shortened so that an integer
+number of steps fills one output interval.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ PRESETS = {
 SOLVERS = ("rans", "sph", "hydrostatic")
 CFL_GRID = 0.5
 SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
+DT_SCALE_MAX = 4.0  # the plan switch dt_scale multiplies the bounds' dt (stability studies go past 1)
 CFL_SPH = 0.2
 H_OVER_DP = 1.3  # SPH smoothing length over particle spacing (sph/solver.py: why)
 OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)
@@ -225,6 +228,9 @@ def plan(
         scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end))
     sp = _spacing(scene, resolution)
     u_max = speed_bound(scene)
+    dt_scale = switches.pop("dt_scale", 1.0)
+    if not 0 < dt_scale <= DT_SCALE_MAX:
+        raise SceneError("dt_scale", dt_scale, f"(0, {DT_SCALE_MAX}]: a multiple of the planned time step")
     length = _domain_length(scene, solver)
     height = _domain_height(scene, scene.flume.height)
 
@@ -251,6 +257,7 @@ def plan(
         stop_length = dz
         dt_max = min(CFL_GRID * min(dx, dz) / u_max, 0.25 * min(dx, dz) ** 2 / NU_WATER)
 
+    dt_max *= dt_scale
     output_dt = 1.0 / scene.run.output_rate
     steps_per_output = max(1, math.ceil(output_dt / dt_max - 1e-9))
     dt = output_dt / steps_per_output

@@ -1,3 +1,5 @@
+import os
+
 import h5py
 import numpy as np
 import pytest
@@ -43,6 +45,11 @@ def test_write_is_atomic(tmp_path):
             tmp.write_bytes(b"partial")
             raise RuntimeError("crash mid-write")
     assert not target.exists() and list(tmp_path.iterdir()) == []
+    with atomic_path(target) as tmp:
+        tmp.write_bytes(b"whole")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert target.read_bytes() == b"whole" and (target.stat().st_mode & 0o777) == 0o666 & ~umask
 
 
 def test_export_then_read_records(tmp_path, result):

@@ -41,6 +41,30 @@ def test_reynolds_and_froude_of_a_known_descent():
     assert n["entry_speed"] == pytest.approx(np.sqrt(2 * G * 0.03), rel=0.02)
 
 
+def test_a_box_held_above_the_bottom_is_at_rest_when_it_stops_moving():
+    """No bottom stop (t_stop = -1, as an SPH box on trapped particles): the rest time is
+    when its speed falls under 1 cm/s for good, and Re, Fr use it."""
+    from plungerjax.paper import rest_time
+
+    scene = pj.from_name("L10H10P3")
+    r = _descent(scene, 0.4)
+    z = np.maximum(np.asarray(r.body.z), 0.009)
+    w = np.where(z > 0.009, np.asarray(r.body.w), 0.0)
+    t_hold = float(np.asarray(r.body.time)[np.argmax(z <= 0.009)])
+    body = r.body.__class__(time=r.body.time, z=jnp.asarray(z), w=jnp.asarray(w), forces=r.body.forces,
+                            t_stop=jnp.asarray(-1.0))
+    held = eqx_replace(r, body=body)
+    assert rest_time(held) == pytest.approx(t_hold, abs=2e-3)
+    assert flow_numbers(held)["mean_speed_in_water"] == pytest.approx((0.1 - 0.009) / (t_hold - np.sqrt(0.06 / G)),
+                                                                      rel=5e-3)
+
+
+def eqx_replace(result, **fields):
+    import equinox as eqx
+
+    return eqx.tree_at(lambda r: [getattr(r, k) for k in fields], result, list(fields.values()))
+
+
 def test_frames_add_snapshots_and_bad_frames_are_refused():
     s = figure_scene("II", "coarse", 0.4, frames=0.1)
     assert s.run.snapshots == (0.0, 0.1, 0.2, 0.3, 0.32, 0.4)

@@ -64,3 +64,18 @@ def test_snapshots_and_t_end_override():
     s = pj.from_name("L10H10P3", snapshots=(0.2, 0.4))
     p = pj.plan(s, "rans", t_end=0.5)
     assert p.snapshot_outputs == (20, 40) and p.n_outputs == 50
+
+
+def test_dt_scale_shortens_the_step_and_is_bounded():
+    from plungerjax.errors import SimulationDiverged
+
+    scene = pj.from_name("L10H10P3")
+    base = pj.plan(scene, "rans", resolution="coarse")
+    half = pj.plan(scene, "rans", resolution="coarse", dt_scale=0.5)
+    assert half.dt <= 0.5 * base.dt * (1 + 1e-12) and half.dt > 0.4 * base.dt
+    assert half.steps_per_output * half.dt == pytest.approx(base.steps_per_output * base.dt)
+    for bad in (0.0, -1.0, 5.0):
+        with pytest.raises(pj.SceneError, match="dt_scale"):
+            pj.plan(scene, "rans", resolution="coarse", dt_scale=bad)
+    assert "dt_scale" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5"))
+    assert "dt_scale" not in str(SimulationDiverged(9, 0.1, "water particles through a wall", 1, "<= 0"))

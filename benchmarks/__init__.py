@@ -1,0 +1,1 @@
+"""plungerjax's benchmarks: `python -m benchmarks [--quick]` runs them (see __main__.py)."""

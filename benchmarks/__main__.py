@@ -1,0 +1,69 @@
+"""Run the benchmark suite: `python -m benchmarks [--quick] [--only NAME,...]` (or `plungerjax bench`).
+
+Full mode runs every script at its paper-preset defaults, writes benchmarks/results/*.json
+and regenerates the README's tables from them (`table.py --write`). `--quick` runs the same
+scripts coarse and short, writes benchmarks/results/quick/*.json and never touches the
+README: a smoke test of the whole suite and a rough look at the numbers in minutes.
+Each script runs in its own process (fresh JIT caches, one compile count per script), in
+turn, so that no two share the cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+# name: (script, full-mode arguments, quick-mode arguments)
+SUITE = {
+    "grid_speed": ("grid_speed.py", [], ["--window", "0.01", "--repeats", "2"]),
+    "grid_validation": ("grid_validation.py", [], ["--quick"]),
+    "sph_speed": ("sph_speed.py", [], ["--window", "50", "--repeats", "2"]),
+    "sph_validation": ("sph_validation.py", [], ["--quick"]),
+    "sph_cases": ("sph_cases.py", [], ["--resolution", "coarse", "--cases", "II", "--t-end", "0.5"]),
+    "sweep_speed": ("sweep_speed.py", ["--table1"], ["--t-end", "0.05", "--repeats", "1"]),
+}
+
+
+def run(names, quick: bool) -> dict:
+    env = dict(os.environ)
+    if quick:
+        env["PLUNGERJAX_BENCH_RESULTS"] = str(HERE / "results" / "quick")
+    walls = {}
+    for name in names:
+        script, full, short = SUITE[name]
+        cmd = [sys.executable, str(HERE / script), *(short if quick else full)]
+        print(f"benchmarks: {name}: {' '.join(cmd[1:])}", flush=True)
+        t0 = time.perf_counter()
+        rc = subprocess.call(cmd, cwd=HERE, env=env)
+        walls[name] = time.perf_counter() - t0
+        print(f"benchmarks: {name} finished in {walls[name]:.0f} s (exit {rc})", flush=True)
+        if rc != 0:
+            raise SystemExit(f"benchmarks: {name} failed with exit {rc}")
+    return walls
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="coarse and short, into results/quick/ (minutes)")
+    ap.add_argument("--only", help=f"comma list of: {', '.join(SUITE)}")
+    args = ap.parse_args(argv)
+    names = list(SUITE) if not args.only else args.only.split(",")
+    unknown = [n for n in names if n not in SUITE]
+    if unknown:
+        ap.error(f"--only: unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(SUITE)}")
+    walls = run(names, args.quick)
+    if not args.quick:
+        subprocess.check_call([sys.executable, str(HERE / "table.py"), "--write"], cwd=HERE)
+    print("benchmarks: " + ", ".join(f"{n} {w:.0f} s" for n, w in walls.items())
+          + f"; total {sum(walls.values()) / 60:.1f} min")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
