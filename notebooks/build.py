@@ -117,7 +117,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from plungerjax.gauges import leading_wave
 from plungerjax.paper import PAPER, case_numbers
 from plungerjax.scene import CASES
 
@@ -142,7 +141,7 @@ display(Image(filename=figures_dir / "compare-gauges.png"))'''
 
 COMPARE_TABLE = '''\
 rows = ["| case | model | H/h at 0.40 m | H/h at 0.85 m | decay 0.40 -> 0.85 | crest at 0.40 m [s] | "
-        "crest at 0.85 m [s] | stop [s] | Re | Fr |", "|---|---|---|---|---|---|---|---|---|---|"]
+        "crest at 0.85 m [s] | bottom stop [s] | Re | Fr |", "|---|---|---|---|---|---|---|---|---|---|"]
 for key, results in runs.items():
     ref = PAPER.get(results[0].scene.name, {}).get("H_over_h")
     if ref:
@@ -150,9 +149,10 @@ for key, results in runs.items():
     for r in results:
         n = case_numbers(r)
         g1, g2 = n["gauges"][0.4], n["gauges"][0.85]
+        stop = f"{n['t_stop']:.3f}" if np.isfinite(n["t_stop"]) else f"rests at {n['t_rest']:.2f}"
         rows.append(f"| {key} | {r.solver} | {g1['H_over_h']:.3f} | {g2['H_over_h']:.3f} | "
                     f"{g2['H_over_h'] / g1['H_over_h']:.2f} | {g1['crest_time']:.2f} | {g2['crest_time']:.2f} | "
-                    f"{n['t_stop']:.3f} | {n['flow']['reynolds']:.2g} | {n['flow']['froude']:.2f} |")
+                    f"{stop} | {n['flow']['reynolds']:.2g} | {n['flow']['froude']:.2f} |")
 summary = "\\n".join(rows)
 display(Markdown(summary))
 per_case = "\\n\\n".join(f"Case {key} ({results[0].scene.name}):\\n\\n" + markdown_table(comparison_rows(results))

@@ -15,15 +15,15 @@ import importlib.util
 import json
 from pathlib import Path
 
+import ipykernel  # noqa: F401  (the test extra installs these three: a missing one fails, never skips)
+import nbclient  # noqa: F401
+import nbformat
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 NB_DIR = ROOT / "notebooks"
 CI_PARAMS = {"resolution": "coarse", "t_end": 0.3, "frames": 0.05, "n_drops": 2, "calib_t_end": 0.2,
              "calib_iterations": 5}
-
-nbformat = pytest.importorskip("nbformat", reason="the test extra installs nbformat")
-pytest.importorskip("nbclient", reason="the test extra installs nbclient")
 
 
 def _build():
