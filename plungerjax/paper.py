@@ -148,10 +148,10 @@ def case_numbers(result) -> dict:
     for g, x in enumerate(np.asarray(result.gauges.x)):
         H, t_crest, t_arrival = leading_wave(t, np.asarray(result.gauges.eta[:, g]), h)
         gauges[round(float(x), 3)] = {"H_over_h": H, "crest_time": t_crest, "arrival_time": t_arrival}
-    t_stop = float(result.body.t_stop)
-    z_rest = float(np.interp(rest_time(result), np.asarray(result.body.time), np.asarray(result.body.z)))
+    t_stop, t_rest = float(result.body.t_stop), rest_time(result)
+    z_rest = float(np.interp(t_rest, np.asarray(result.body.time), np.asarray(result.body.z)))
     return {"case": result.scene.name, "solver": result.solver, "resolution": result.plan.resolution,
-            "gauges": gauges, "t_stop": t_stop if t_stop >= 0 else float("nan"), "t_rest": rest_time(result),
+            "gauges": gauges, "t_stop": t_stop if t_stop >= 0 else float("nan"), "t_rest": t_rest,
             "z_rest": z_rest,
             "flow": flow_numbers(result), "faces": face_forces(result)}
 

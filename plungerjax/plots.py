@@ -9,11 +9,7 @@ import numpy as np
 
 def plot_result(result, path) -> Path:
     """Box trajectory and gauge records of one run, as a PNG (written atomically)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     fig, (ax_b, ax_g) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, constrained_layout=True)
     t = np.asarray(result.body.time)
     ax_b.plot(t, 100 * np.asarray(result.body.z), color="k", label="box bottom")
@@ -48,62 +44,36 @@ def _save(fig, path) -> Path:
 
 def plot_snapshot(result, path, t: float = 0.32) -> Path:
     """Free surface (F = 1/2), box and pressure at the snapshot nearest t (paper Figs. 2a, 6a, 10a)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     times = np.asarray(result.field_time)
     k = int(np.argmin(np.abs(times - t)))
-    plan = result.plan
     if "F" not in result.fields:
         return _plot_particles(result, path, k)
     F = np.asarray(result.fields["F"][k])
-    p = np.asarray(result.fields["p"][k]) if "p" in result.fields else None
-    x = (np.arange(plan.nx) + 0.5) * plan.dx
-    z = (np.arange(plan.nz) + 0.5) * plan.dz
+    x, z = _cell_centres(result.plan)
     fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
-    if p is not None:
-        pm = np.ma.masked_where(F < 0.25, p)
+    if "p" in result.fields:
+        pm = np.ma.masked_where(F < 0.25, np.asarray(result.fields["p"][k]))
         im = ax.pcolormesh(x, z, pm.T, shading="auto", cmap="viridis")
         fig.colorbar(im, ax=ax, label="pressure [Pa]")
     ax.contour(x, z, F.T, levels=[0.5], colors="k", linewidths=1.2)
-    box = result.scene.box
-    if box is not None:
-        zb = float(np.interp(times[k], np.asarray(result.body.time), np.asarray(result.body.z)))
-        ax.add_patch(matplotlib.patches.Rectangle((0, zb), box.length, box.height, color="0.5", alpha=0.8))
-    ax.set_xlim(0, min(plan.length, 1.0))
-    ax.set_ylim(0, plan.height)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x from the end wall [m]")
-    ax.set_ylabel("z [m]")
+    _draw_box(ax, result, float(times[k]))
+    _frame_axes(ax, result, min(result.plan.length, 1.0))
     ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
     return _save(fig, path)
 
 
 def _plot_particles(result, path, k) -> Path:
     """The SPH snapshot: water particles coloured by pressure, and the box."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     times = np.asarray(result.field_time)
-    plan = result.plan
     x, z, p = (np.asarray(result.fields[n][k]) for n in ("x", "z", "p"))
     fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
     lo, hi = np.percentile(p, [2, 98])
     im = ax.scatter(x, z, c=p, s=2.0, cmap="viridis", vmin=lo, vmax=hi, linewidths=0)
     fig.colorbar(im, ax=ax, label="pressure [Pa]")
-    box = result.scene.box
-    if box is not None:
-        zb = float(np.interp(times[k], np.asarray(result.body.time), np.asarray(result.body.z)))
-        ax.add_patch(matplotlib.patches.Rectangle((0, zb), box.length, box.height, color="0.5", alpha=0.8))
-    ax.set_xlim(0, min(plan.length, 1.0))
-    ax.set_ylim(0, plan.height)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x from the end wall [m]")
-    ax.set_ylabel("z [m]")
+    _draw_box(ax, result, float(times[k]))
+    _frame_axes(ax, result, min(result.plan.length, 1.0))
     ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
     return _save(fig, path)
 
@@ -111,10 +81,7 @@ def _plot_particles(result, path, k) -> Path:
 def plot_sweep(sweeps, path) -> Path:
     """Leading-wave height / depth and arrival time at each gauge against each swept
     parameter; several sweeps (e.g. grid and SPH of the same axes) overlaid."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     from .sweep import UNITS, leading_waves
 
@@ -384,9 +351,9 @@ def plot_turbulence(result, path, times=FLOW_TIMES) -> Path:
     plt = _pyplot()
     x, z = _cell_centres(result.plan)
     ks = [_snapshot_index(result, t) for t in times]
-    water = [(np.asarray(result.fields["F"][k]) >= 0.5) for k in ks if k is not None]
-    tis = [turbulence_intensity(result.fields["k"][k]) for k in ks if k is not None]
-    hi = max([float(ti[m].max()) for ti, m in zip(tis, water) if m.any()] + [1e-6])
+    ti = {k: np.ma.masked_where(np.asarray(result.fields["F"][k]) < 0.5, turbulence_intensity(result.fields["k"][k]))
+          for k in ks if k is not None}
+    hi = max([float(v.max()) for v in ti.values() if v.count()] + [1e-6])
     norm = matplotlib.colors.Normalize(0.0, hi)
     x_max = min(result.plan.length, FLOW_WINDOW)
     fig, axs = plt.subplots(len(times), 1, figsize=(6.5, 2.0 * len(times) + 0.8), squeeze=False,
@@ -396,10 +363,8 @@ def plot_turbulence(result, path, times=FLOW_TIMES) -> Path:
         if k is None:
             ax.text(0.5, 0.5, f"no snapshot at t = {t} s", transform=ax.transAxes, ha="center")
         else:
-            F = np.asarray(result.fields["F"][k])
-            ti = np.ma.masked_where(F < 0.5, turbulence_intensity(result.fields["k"][k]))
-            im = ax.pcolormesh(x, z, ti.T, shading="auto", cmap="magma", norm=norm)
-            ax.contour(x, z, F.T, levels=[0.5], colors="w", linewidths=0.7)
+            im = ax.pcolormesh(x, z, ti[k].T, shading="auto", cmap="magma", norm=norm)
+            ax.contour(x, z, np.asarray(result.fields["F"][k]).T, levels=[0.5], colors="w", linewidths=0.7)
             _draw_box(ax, result, float(np.asarray(result.field_time)[k]))
         _frame_axes(ax, result, x_max)
         ax.set_title(f"t = {t:.1f} s", fontsize=8, loc="left")
