@@ -33,7 +33,8 @@ from plungerjax.solver import get_solver  # noqa: E402
 
 def stage_split(solver, s, params):
     """Seconds per call of each part of the step, jitted alone on state s."""
-    geom = solver.geometry(s.body.z)
+    box = solver.box_at(params)
+    geom = solver.geometry(s.body.z, box)
     k, eps, fx, fz = jax.jit(solver.stresses)(s)
     u0, w0 = solver.walls(s.u, s.w, geom[1], geom[2], s.body.w)
     dt = solver.plan.dt
@@ -42,7 +43,7 @@ def stage_split(solver, s, params):
     w = w0 + dt * (-adv_w + fz - pj.scene.G)
     proj = jax.jit(lambda s, u, w: solver.coupled_projection(s, u, w, params, geom))
     u1, w1, *_, geom1 = proj(s, u, w)
-    V_new = solver.box.open_volume(s.body.z)
+    V_new = box.open_volume(s.body.z)
     parts = {
         "turbulence": median_call(jax.jit(solver.stresses), s),
         "momentum_advection": median_call(jax.jit(lambda u, w: advection(u, w, solver.dx, solver.dz)), u0, w0),

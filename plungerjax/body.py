@@ -95,9 +95,9 @@ class FluidForce(eqx.Module):
 
 
 class BodyModel(eqx.Module):
-    """Static description of the box and the stop; mass comes from Params.density."""
+    """Static description of the box and the stop; its mass comes from Params (density,
+    length)."""
 
-    length: float = eqx.field(static=True)
     height: float = eqx.field(static=True)
     stop_length: float = eqx.field(static=True)
     friction_model: str = eqx.field(static=True, default="excess")
@@ -173,7 +173,7 @@ def _balance(w_new, state: BodyState, force: FluidForce, mu, mass, model: BodyMo
 
 def box_mass(params, model: BodyModel):
     """M = rho_b L H per unit width [kg m^-1]."""
-    return params.density * model.length * model.height
+    return params.density * params.length * model.height
 
 
 def solve_velocity(state: BodyState, force: FluidForce, params, model: BodyModel, dt):

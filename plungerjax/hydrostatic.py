@@ -31,12 +31,12 @@ class HydrostaticSolver:
         if scene.box is None:
             raise SceneError("box", None, "a box (the hydrostatic solver models only the box)")
         self.scene, self.plan = scene, plan
-        self.model = BodyModel(length=scene.box.length, height=scene.box.height,
+        self.model = BodyModel(height=scene.box.height,
                                stop_length=plan.stop_length, friction_model=plan.friction_model)
         self.n_gauges = len(scene.gauges.x)
 
     def _force(self, z, params) -> FluidForce:
-        fz, fx = still_water_forces(z, params.depth, self.model.length, self.model.height)
+        fz, fx = still_water_forces(z, params.depth, params.length, self.model.height)
         zero = jnp.zeros_like(fz)
         return FluidForce(fz0=fz, fz1=zero, fx0=fx, fx1=zero, fx_hydro=fx)
 

@@ -116,7 +116,7 @@ def _grid_face_forces(result, k) -> dict:
     wet = f["p"] != 0.0  # air cells hold p = 0
     cells = {"bottom": (np.s_[:, jb], f["u"], a * plan.dx, plan.dz / 2),
              "top": (np.s_[:, jt], f["u"], a * plan.dx, plan.dz / 2),
-             "front": (np.s_[grid.front, :], f["w"] - W, b * plan.dz, plan.dx / 2)}
+             "front": (np.s_[int(grid.front), :], f["w"] - W, b * plan.dz, plan.dx / 2)}
     out = {}
     for name, (sl, u_t, width, d) in cells.items():
         stress = RHO_WATER * np.abs(u_t[sl]) / d * wet[sl] * width

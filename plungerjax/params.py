@@ -19,6 +19,9 @@ class Params(eqx.Module):
     start:    initial box bottom above the still-water level [m].
     density:  box density rho_b [kg m^-3].
     depth:    still-water depth h [m].
+    length:   box length L [m] (its mass rho_b L H and, on the grid, its cut cells; SPH
+              lays its box particles out from the scene, so an SPH run or sweep changes
+              it through the scene or `sweep(length=...)`, which pads the layouts).
     """
 
     friction: jax.Array
@@ -26,6 +29,7 @@ class Params(eqx.Module):
     start: jax.Array
     density: jax.Array
     depth: jax.Array
+    length: jax.Array
 
     def astype(self, dtype) -> Params:
         return jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), self)

@@ -230,6 +230,7 @@ class Scene:
             start=jnp.asarray(box.start),
             density=jnp.asarray(box.density),
             depth=jnp.asarray(self.water.depth),
+            length=jnp.asarray(box.length),
         )
 
     def replace(self, **changes: Any) -> Scene:

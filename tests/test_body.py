@@ -10,7 +10,7 @@ import plungerjax as pj
 from plungerjax.body import BodyModel, FluidForce, body_init, body_step, box_mass, ramp, still_water_forces
 from plungerjax.scene import G
 
-MODEL = BodyModel(length=0.10, height=0.10, stop_length=0.0025, friction_model="excess")
+MODEL = BodyModel(height=0.10, stop_length=0.0025, friction_model="excess")
 PARAMS = pj.from_name("L10H10P3").params()
 
 
@@ -98,7 +98,7 @@ def test_excess_model_presses_only_with_excess_pressure():
     s = body_init(0.02, jnp.float64)
     _, f = body_step(s, FluidForce.constant(fz=fz, fx=fx, fx_hydro=fx), PARAMS, MODEL, 5e-4, 5e-4)
     assert float(f.normal) == 0.0  # still water: no excess, no friction
-    coulomb = BodyModel(0.10, 0.10, 0.0025, "coulomb")
+    coulomb = BodyModel(0.10, 0.0025, "coulomb")
     _, f = body_step(s, FluidForce.constant(fz=fz, fx=fx, fx_hydro=fx), PARAMS, coulomb, 5e-4, 5e-4)
     assert float(f.normal) == pytest.approx(float(fx) - 0.5e-3 * float(box_mass(PARAMS, MODEL)) * G)
 

@@ -56,7 +56,7 @@ def test_added_mass_of_a_box_touching_deep_water():
         plan = pj.plan(scene, "rans", resolution=res, precision="float64", t_end=0.01, outlet="wall")
         solver = get_solver("rans", scene, plan)
         params = scene.params().astype(jnp.float64)
-        errors.append(float(solver.added_mass(solver.init(params))) / exact - 1)
+        errors.append(float(solver.added_mass(solver.init(params), params)) / exact - 1)
     print(f"\nadded mass / (rho pi L^2/4) - 1: coarse {errors[0]:+.4f}, paper {errors[1]:+.4f}")
     assert abs(errors[1]) < 0.03 and abs(errors[1]) < abs(errors[0])
 
@@ -79,7 +79,7 @@ def test_impact_exchanges_momentum_with_the_added_mass():
     solver = get_solver("rans", scene, plan)
     params = scene.params().astype(jnp.float64)
     touching = solver.init(params.replace(start=jnp.asarray(-0.0003)))
-    M_a = float(solver.added_mass(touching))
+    M_a = float(solver.added_mass(touching, params))
     state, _, _ = run(solver, params, plan, progress=False)
     expected = (M * W_c + M * G * (float(state.t) - t_c)) / (M + M_a)
     print(f"\nimpact: M_a = {M_a:.2f} kg/m, W = {-float(state.body.w):.4f}, momentum sharing {expected:.4f} m/s")

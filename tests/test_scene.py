@@ -101,8 +101,8 @@ dz = 0.002
 def test_params_are_a_pytree_of_arrays():
     p = pj.from_name("L10H18P3").params()
     leaves = jax.tree_util.tree_leaves(p)
-    assert len(leaves) == 5 and all(hasattr(x, "dtype") for x in leaves)
-    assert float(p.depth) == 0.18 and float(p.start) == 0.03 and float(p.friction) == 0.66
+    assert len(leaves) == 6 and all(hasattr(x, "dtype") for x in leaves)
+    assert float(p.depth) == 0.18 and float(p.start) == 0.03 and float(p.friction) == 0.66 and float(p.length) == 0.10
     assert float(p.replace(friction=0.3).friction) == 0.3
 
 

@@ -21,6 +21,8 @@ force F_x = sum_j b_j dz p_front,j.
 
 from __future__ import annotations
 
+import copy
+
 import jax.numpy as jnp
 import numpy as np
 
@@ -31,20 +33,36 @@ def snap(f):
     return jnp.where(f < SNAP, 0.0, jnp.where(f > 1.0 - SNAP, 1.0, f))
 
 
+LENGTH_SNAP = 1e-4  # a box length within this many cells of a face ends on it (float32-safe)
+
+
 class BoxGrid:
-    """Static footprint data of a box of length L, height H on an (nx, nz) grid."""
+    """Footprint data of a box of length L, height H on an (nx, nz) grid. The height and
+    the grid are static; L may be traced (a sweep over box length shares one grid), and
+    `with_length` gives the footprint of another L."""
 
     def __init__(self, length, height, nx, nz, dx, dz, dtype):
-        self.L, self.H, self.dx, self.dz = float(length), float(height), float(dx), float(dz)
-        x_lo = np.arange(nx) * dx
-        a = np.clip((length - x_lo) / dx, 0.0, 1.0)
-        a = np.where(a < SNAP, 0.0, np.where(a > 1 - SNAP, 1.0, a))
-        self.a = jnp.asarray(a, dtype)  # (nx,)
-        x_faces = np.arange(nx + 1) * dx
-        self.x_face_in = jnp.asarray(x_faces <= length + 1e-9 * dx, dtype)  # (nx+1,)
+        self.H, self.dx, self.dz, self.nx, self.dtype = float(height), float(dx), float(dz), int(nx), dtype
         self.z_lo = jnp.asarray(np.arange(nz) * dz, dtype)
         self.z_faces = jnp.asarray(np.arange(nz + 1) * dz, dtype)
-        self.front = int(np.floor(length / dx + 1e-6))  # first column with water in front
+        self._set_length(length)
+
+    def with_length(self, length) -> BoxGrid:
+        other = copy.copy(self)
+        other._set_length(length)
+        return other
+
+    def _set_length(self, length):
+        """a_i = clip(L / dx - i, 0, 1), the x-faces at x <= L, and the front column, from
+        L in cells q = L / dx (snapped to a whole number within LENGTH_SNAP: in float32,
+        0.1 / 0.005 is 20 +- 2e-6, and a sliver column of open fraction 2e-6 would be a
+        stiff cut cell)."""
+        self.L = jnp.asarray(length, self.dtype)
+        q = self.L / self.dx
+        q = jnp.where(jnp.abs(q - jnp.round(q)) < LENGTH_SNAP, jnp.round(q), q)
+        self.a = snap(jnp.clip(q - jnp.arange(self.nx, dtype=self.dtype), 0.0, 1.0))  # (nx,)
+        self.x_face_in = (jnp.arange(self.nx + 1, dtype=self.dtype) <= q).astype(self.dtype)  # (nx+1,)
+        self.front = jnp.clip(jnp.floor(q).astype(jnp.int32), 0, self.nx - 1)  # first column with water in front
 
     def rows(self, Z):
         """b_j(Z): fraction of each row's height inside the box, (nz,)."""
@@ -98,7 +116,7 @@ class BoxGrid:
         jb, jt = self.crossing_rows(Z)
         bottom = self.dx * jnp.sum(self.a * p[:, jb])
         top = self.dx * jnp.sum(self.a * p[:, jt])
-        front = jnp.sum(self.rows(Z) * self.dz * p[self.front])
+        front = jnp.sum(self.rows(Z) * self.dz * jnp.take(p, self.front, axis=0))
         return {"bottom": bottom, "top": top, "front": front}
 
     def forces(self, p, Z, rate):
@@ -114,5 +132,5 @@ class BoxGrid:
         (added mass x impact speed) was lost. F_x = sum_j b_j dz p_front,j.
         """
         fz = self.dx * self.dz * jnp.sum(rate * p)
-        fx = jnp.sum(self.rows(Z) * self.dz * p[self.front])
+        fx = jnp.sum(self.rows(Z) * self.dz * jnp.take(p, self.front, axis=0))
         return fz, fx

@@ -87,7 +87,7 @@ class RansSolver:
         if scene.box is not None:
             b = scene.box
             self.box = BoxGrid(b.length, b.height, self.nx, self.nz, self.dx, self.dz, dt)
-            self.body_model = BodyModel(length=b.length, height=b.height, stop_length=plan.stop_length,
+            self.body_model = BodyModel(height=b.height, stop_length=plan.stop_length,
                                         friction_model=plan.friction_model)
         if max(scene.gauges.x) >= float(self.xc[-1]):
             raise SceneError("gauges.x", max(scene.gauges.x), f"< {float(self.xc[-1]):.4g} m (last cell centre)")
@@ -109,7 +109,7 @@ class RansSolver:
         dt = self.plan.dtype
         if self.box is not None:
             Z0 = params.depth + params.start
-            F = self.box.water_at_rest(Z0, params.depth).astype(dt)
+            F = self.box_at(params).water_at_rest(Z0, params.depth).astype(dt)
         else:
             Z0 = jnp.asarray(-1.0)
             F = self.initial_fraction(params).astype(dt)
@@ -122,11 +122,16 @@ class RansSolver:
                           forces=jnp.zeros(4, dt), phi1=jnp.zeros_like(F))
         return self.with_initial_velocity(state, params)
 
-    def geometry(self, Z):
+    def box_at(self, params) -> BoxGrid:
+        """The box's footprint at this member's length (params.length: a sweep over box
+        length shares the grid)."""
+        return self.box.with_length(params.length)
+
+    def geometry(self, Z, box: BoxGrid | None = None):
         """(V, Ax, Az) at box bottom Z, or (None, None, None) without a box."""
-        if self.box is None:
+        if box is None:
             return None, None, None
-        return (self.box.open_volume(Z), *self.box.open_faces(Z))
+        return (box.open_volume(Z), *box.open_faces(Z))
 
     def with_initial_velocity(self, state, params):
         """A solitary wave starts with the potential flow under its surface (initial.py)."""
@@ -209,7 +214,7 @@ class RansSolver:
         """Pressure and box velocity together (module docstring, step 3).
 
         start_geometry: (V, Ax, Az) of the box at the start of the step."""
-        dt, box = self.plan.dt, self.box
+        dt, box = self.plan.dt, self.box_at(params)
         Z, W = s.body.z, s.body.w
         Z_pred = Z + dt * W - 0.5 * G * dt * dt  # where the source goes (refined below)
         V, Ax0, Az0 = start_geometry
@@ -239,23 +244,25 @@ class RansSolver:
         its = (i0.iterations + i1.iterations).astype(jnp.int32) + i2
         return u, w, phi, phi1, its, body, forces, geometry
 
-    def added_mass(self, s: RansState):
+    def added_mass(self, s: RansState, params):
         """The box's added mass per unit width [kg/m] in the state s: the pressure impulse
         P = rho phi of a unit downward box velocity (the volume source of the projection,
         water at rest), integrated by `BoxGrid.forces`. A box touching deep still water
         has rho pi L^2 / 4, half the flat plate's rho pi L^2 / 2 (its mirror image in the
         end wall is the other half)."""
-        geometry = self.geometry(s.body.z)
+        box = self.box_at(params)
+        geometry = self.geometry(s.body.z, box)
         V, Ax, Az = geometry
         liq = self.pressure_cells(s.F, geometry)
         a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=liq)
-        rate = self.box.volume_rate(s.body.z, s.body.z)
+        rate = box.volume_rate(s.body.z, s.body.z)
         phi, _ = solve(a, liq * rate, tol=self.tol, maxiter=400)  # W = -1: source = rate
-        return self.box.forces(RHO_WATER * phi, s.body.z, rate)[0]
+        return box.forces(RHO_WATER * phi, s.body.z, rate)[0]
 
     def step(self, s: RansState, params) -> RansState:
         dt, dx, dz = self.plan.dt, self.dx, self.dz
-        geometry = self.geometry(s.body.z)
+        box = None if self.box is None else self.box_at(params)
+        geometry = self.geometry(s.body.z, box)
         with jax.named_scope("turbulence"):
             k, eps, fx, fz = self.stresses(s)
         with jax.named_scope("momentum"):
@@ -271,7 +278,7 @@ class RansSolver:
                 phi1, body, forces, V_new = s.phi1, s.body, s.forces, None
             else:
                 u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params, geometry)
-                V_new = self.box.open_volume(body.z)
+                V_new = box.open_volume(body.z)
         with jax.named_scope("vof"):
             F, clipped, out = _advect(s.F, u, w, s.parity, dt, dx, dz, geometry, V_new)
         return RansState(t=s.t + dt, u=u, w=w, F=F, phi=phi, parity=1 - s.parity, cg_iterations=its,
