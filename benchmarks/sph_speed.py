@@ -41,7 +41,7 @@ def stage_split(solver, s, params):
     k, g = solver.k, solver.grid
     s2, nb, _ = solver.rates(s, params)
     nbb = candidates(g, s2.x, s2.z, s2.bx, s2.bz)
-    bnx, bnz = jnp.asarray(solver.bnx, s.x.dtype), jnp.asarray(solver.bnz, s.x.dtype)
+    bnx, bnz = s2.bnx, s2.bnz
 
     def search(s):
         o = sort_order(g, s.x, s.z)

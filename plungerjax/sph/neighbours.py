@@ -16,6 +16,10 @@ maximum and the driver stops the run when it exceeds `width`, naming both number
 
 Particles outside the cell grid are clamped into its edge cells: still found by their
 true neighbours (the distance decides), never lost; the solver's guards report them.
+
+Inactive particles (`active` False: the padding that gives the members of a sweep one
+static particle count) get the key n_cells, one past the last cell: they sort to the end,
+are counted in no cell, so no window reaches them, and as queries they have no candidates.
 """
 
 from __future__ import annotations
@@ -70,20 +74,30 @@ class Neighbours(eqx.Module):
     occupancy: jax.Array
 
 
-def sort_order(grid: CellGrid, x, z):
-    """The permutation that sorts particles by cell (stable: ties keep their order)."""
+def cell_key(grid: CellGrid, x, z, active=None):
+    """c = cx * ncz + cz, and n_cells for inactive particles."""
     cx, cz = grid.cell_xz(jax.lax.stop_gradient(x), jax.lax.stop_gradient(z))
-    return jnp.argsort(cx * grid.ncz + cz, stable=True)
+    key = cx * grid.ncz + cz
+    return key if active is None else jnp.where(active, key, grid.n_cells)
 
 
-def candidates(grid: CellGrid, x, z, xq=None, zq=None) -> Neighbours:
+def sort_order(grid: CellGrid, x, z, active=None):
+    """The permutation that sorts particles by cell (stable: ties keep their order),
+    inactive ones last."""
+    return jnp.argsort(cell_key(grid, x, z, active), stable=True)
+
+
+def candidates(grid: CellGrid, x, z, xq=None, zq=None, active=None, q_active=None) -> Neighbours:
     """Neighbour candidates among particles (x, z) already sorted by `sort_order`, for
     the query points (xq, zq) (default: the same particles; then a particle is not its
-    own candidate). Indices refer to the sorted order; -1 pads."""
+    own candidate). Indices refer to the sorted order; -1 pads. active / q_active: masks
+    of the particles and the queries (default all; q_active defaults to active for the
+    same particles)."""
     same = xq is None
     xq, zq = (x, z) if same else (xq, zq)
-    cx, cz = grid.cell_xz(jax.lax.stop_gradient(x), jax.lax.stop_gradient(z))
-    counts = jnp.zeros(grid.n_cells, jnp.int32).at[cx * grid.ncz + cz].add(1)
+    q_active = active if same and q_active is None else q_active
+    key = cell_key(grid, x, z, active)
+    counts = jnp.zeros(grid.n_cells + 1, jnp.int32).at[key].add(1)[: grid.n_cells]
     ends = jnp.cumsum(counts)
     starts = ends - counts
     qx, qz = grid.cell_xz(jax.lax.stop_gradient(xq), jax.lax.stop_gradient(zq))
@@ -94,6 +108,8 @@ def candidates(grid: CellGrid, x, z, xq=None, zq=None) -> Neighbours:
     for d in range(-r, r + 1):
         col = qx + d
         inside = (col >= 0) & (col < grid.ncx)
+        if q_active is not None:
+            inside = inside & q_active
         colc = jnp.clip(col, 0, grid.ncx - 1)
         first = starts[colc * grid.ncz + lo_z]
         last = ends[colc * grid.ncz + hi_z]

@@ -47,7 +47,7 @@ from ..solver import Observation
 from .forces import Constants, Rates, boundary_sums, continuity, pressure, water_sums
 from .kernels import line_kernel
 from .neighbours import CellGrid, candidates, sort_order
-from .particles import BOX, FLUID, initial_particles, tait_b
+from .particles import BOX, FLUID, WALL, Particles, initial_particles, tait_b
 from .trajectory import Trajectory
 
 WINDOW_SAFETY = 1.6  # candidate window over the longest cell run of the initial water
@@ -57,12 +57,53 @@ MACH_LIMIT = 0.3  # guard: the Tait model's compressibility error grows as Mach^
 DENSITY_LIMIT = 0.1  # guard: |rho / rho0 - 1|
 
 
+class Layout(eqx.Module):
+    """One member's initial particles at the solver's static counts (numpy, padded with
+    inactive particles: mass 0, no neighbours, never moved). Water: x, z, rho, mass,
+    active. Boundary (walls, then box): x, z, zrel (box: height above its bottom), the
+    unit normal (nx, nz), active."""
+
+    x: np.ndarray
+    z: np.ndarray
+    rho: np.ndarray
+    mass: np.ndarray
+    active: np.ndarray
+    bx: np.ndarray
+    bz: np.ndarray
+    bzrel: np.ndarray
+    bnx: np.ndarray
+    bnz: np.ndarray
+    bactive: np.ndarray
+
+
+def layout(p: Particles, n_water: int, n_box: int) -> Layout:
+    """`p` padded to n_water water and (its walls +) n_box box particles."""
+    water, box, wall = p.kind == FLUID, p.kind == BOX, p.kind == WALL
+
+    def pad(a, n, fill=0.0):
+        return np.concatenate([a, np.full(n - len(a), fill, a.dtype)])
+
+    def boundary(a, fill=0.0):
+        return np.concatenate([a[wall], pad(a[box], n_box, fill)])
+
+    on = lambda n, m: np.arange(m) < n
+    return Layout(x=pad(p.x[water], n_water), z=pad(p.z[water], n_water), rho=pad(p.rho[water], n_water, RHO_WATER),
+                  mass=pad(p.mass[water], n_water), active=on(int(water.sum()), n_water),
+                  bx=boundary(p.x), bz=boundary(p.z), bzrel=boundary(p.zrel), bnx=boundary(p.nx), bnz=boundary(p.nz),
+                  bactive=np.concatenate([np.ones(int(wall.sum()), bool), on(int(box.sum()), n_box)]))
+
+
+def stack_layouts(layouts) -> Layout:
+    return jax.tree_util.tree_map(lambda *a: np.stack(a), *layouts)
+
+
 class SphState(eqx.Module):
     """t [s] = n dt (n: steps taken, so t carries no round-off drift).
-    Water, sorted by cell: x, z [m], u, w [m/s], rho [kg m^-3], mass [kg/m], pid (the
-    initial index). Boundary (walls, then box; fixed order): bx, bz [m].
-    body; forces (fluid, friction, contact, normal) [N/m] of the last step; occupancy
-    (longest neighbour run met so far); a_max (largest water acceleration so far [m/s^2])."""
+    Water, sorted by cell (inactive padding last): x, z [m], u, w [m/s], rho [kg m^-3],
+    mass [kg/m], pid (the initial index), active. Boundary (walls, then box; fixed
+    order): bx, bz [m], bzrel, bnx, bnz, bactive (the member's layout). body; forces
+    (fluid, friction, contact, normal) [N/m] of the last step; occupancy (longest
+    neighbour run met so far); a_max (largest water acceleration so far [m/s^2])."""
 
     t: jax.Array
     n: jax.Array
@@ -73,15 +114,20 @@ class SphState(eqx.Module):
     rho: jax.Array
     mass: jax.Array
     pid: jax.Array
+    active: jax.Array
     bx: jax.Array
     bz: jax.Array
+    bzrel: jax.Array
+    bnx: jax.Array
+    bnz: jax.Array
+    bactive: jax.Array
     body: BodyState
     forces: jax.Array
     occupancy: jax.Array
     a_max: jax.Array
 
 
-_WATER = ("x", "z", "u", "w", "rho", "mass", "pid")
+_WATER = ("x", "z", "u", "w", "rho", "mass", "pid", "active")
 
 
 def _permute(s: SphState, order) -> SphState:
@@ -103,7 +149,9 @@ def longest_run(grid: CellGrid, x, z) -> int:
 class SphSolver:
     name = "sph"
 
-    def __init__(self, scene, plan, trajectory: Trajectory | None = None):
+    def __init__(self, scene, plan, trajectory: Trajectory | None = None, members=()):
+        """members: the scenes of a sweep's members (same plan; default: `scene` alone).
+        Their particles are padded to common counts (`Layout`); `init` takes a member's."""
         self.scene, self.plan = scene, plan
         dp, h = plan.dp, plan.h
         self.box = scene.box
@@ -112,67 +160,76 @@ class SphSolver:
             raise SceneError("trajectory", None, "a time,z table (CSV or results file) for box_motion = 'prescribed'")
         self.trajectory = trajectory
         self.level = scene.water.depth if scene.water.column is None else scene.water.column.height
-        self.particles = p = initial_particles(scene, plan.length, plan.height, dp, plan.c0)
+        parts = [initial_particles(s, plan.length, plan.height, dp, plan.c0) for s in (list(members) or [scene])]
+        self.particles = parts[0]
+        n_wall = {int(np.sum(q.kind == WALL)) for q in parts}
+        if len(n_wall) != 1:
+            raise SceneError("sweep members", sorted(n_wall), "one wall layout (one plan's domain)")
+        n_box = max(int(np.sum(q.kind == BOX)) for q in parts)
+        self.n_water = max(q.n_fluid for q in parts)
+        self.layouts = stack_layouts([layout(q, self.n_water, n_box) for q in parts])
+        self.n_boundary = n_wall.pop() + n_box
         self.k = Constants(h=h, c0=plan.c0, B=tait_b(plan.c0), D=plan.u_max**2, r0=dp, spacing=0.5 * dp,
                            kernel=plan.sph_kernel, delta=plan.density_diffusion)
         support = 2.0 * h
         base = CellGrid.covering(-support, plan.length + support, -support, 2.0 * plan.height + support, support, 1,
                                  reach=NEIGHBOUR_REACH)
-        water = p.kind == FLUID
-        run0 = longest_run(base, p.x[water], p.z[water])
+        run0 = max(longest_run(base, q.x[q.kind == FLUID], q.z[q.kind == FLUID]) for q in parts)
         width = WINDOW_MULTIPLE * int(np.ceil(WINDOW_SAFETY * run0 / WINDOW_MULTIPLE))
         self.grid = CellGrid(base.x0, base.z0, base.size, base.ncx, base.ncz, width, base.reach)
-        self.water, self.boundary = water, ~water
-        self.on_box = jnp.asarray(p.kind[~water] == BOX)
-        self.bzrel = np.asarray(p.zrel[~water])
-        self.bnx, self.bnz = np.asarray(p.nx[~water]), np.asarray(p.nz[~water])
+        self.on_box = jnp.asarray(np.arange(self.n_boundary) >= self.n_boundary - n_box)
         self.gauges_x = np.asarray(scene.gauges.x)
         if self.box is not None:
-            self.model = BodyModel(length=self.box.length, height=self.box.height,
-                                   stop_length=plan.stop_length, friction_model=plan.friction_model)
+            self.model = BodyModel(height=self.box.height, stop_length=plan.stop_length,
+                                   friction_model=plan.friction_model)
 
     @property
     def n_particles(self) -> int:
-        return len(self.particles.x)
+        """Water and boundary particles (the padded counts in a sweep)."""
+        return self.n_water + self.n_boundary
+
+    def member_layout(self, i: int = 0) -> Layout:
+        return jax.tree_util.tree_map(lambda a: a[i], self.layouts)
 
     # -- state ---------------------------------------------------------------------
-    def init(self, params) -> SphState:
+    def init(self, params, layout: Layout | None = None) -> SphState:
+        """The state at t = 0 of the member with `layout` (default: the first)."""
         dt = self.plan.dtype
-        p, f, b = self.particles, self.water, self.boundary
+        lay = self.member_layout(0) if layout is None else layout
         z0 = params.depth + params.start if self.box is not None else jnp.asarray(0.0)
         body = body_init(z0, dt)
         if self.box is not None and self.motion == "prescribed":
             body = body_init(self.trajectory.at(jnp.zeros((), dt))[0], dt)
-        n = int(f.sum())
-        s = SphState(t=jnp.zeros((), dt), n=jnp.zeros((), jnp.int32), x=jnp.asarray(p.x[f], dt),
-                     z=jnp.asarray(p.z[f], dt), u=jnp.zeros(n, dt), w=jnp.zeros(n, dt), rho=jnp.asarray(p.rho[f], dt),
-                     mass=jnp.asarray(p.mass[f], dt), pid=jnp.arange(n, dtype=jnp.int32),
-                     bx=jnp.asarray(p.x[b], dt), bz=self.boundary_z(body.z, jnp.asarray(p.z[b], dt)), body=body,
+        f = lambda a: jnp.asarray(a, dt)
+        n, zero = self.n_water, jnp.zeros(self.n_water, dt)
+        s = SphState(t=jnp.zeros((), dt), n=jnp.zeros((), jnp.int32), x=f(lay.x), z=f(lay.z), u=zero, w=zero,
+                     rho=f(lay.rho), mass=f(lay.mass), pid=jnp.arange(n, dtype=jnp.int32), active=jnp.asarray(lay.active),
+                     bx=f(lay.bx), bz=self.boundary_z(body.z, f(lay.bz), f(lay.bzrel)), bzrel=f(lay.bzrel),
+                     bnx=f(lay.bnx), bnz=f(lay.bnz), bactive=jnp.asarray(lay.bactive), body=body,
                      forces=jnp.zeros(4, dt), occupancy=jnp.zeros((), jnp.int32), a_max=jnp.zeros((), dt))
-        return _permute(s, sort_order(self.grid, s.x, s.z))
+        return _permute(s, sort_order(self.grid, s.x, s.z, s.active))
 
-    def boundary_z(self, Z, bz):
+    def boundary_z(self, Z, bz, bzrel):
         """Walls where they are, box particles rigidly at Z + zrel."""
-        return jnp.where(self.on_box, Z + jnp.asarray(self.bzrel, bz.dtype), bz)
+        return jnp.where(self.on_box, Z + bzrel, bz)
 
     # -- one step ----------------------------------------------------------------------
     def rates(self, s: SphState, params):
         """Sorted state, water neighbours, boundary neighbours and the rates."""
         with jax.named_scope("neighbours"):
-            s = _permute(s, sort_order(self.grid, s.x, s.z))
-            nb = candidates(self.grid, s.x, s.z)
-            nbb = candidates(self.grid, s.x, s.z, s.bx, s.bz)
+            s = _permute(s, sort_order(self.grid, s.x, s.z, s.active))
+            nb = candidates(self.grid, s.x, s.z, active=s.active)
+            nbb = candidates(self.grid, s.x, s.z, s.bx, s.bz, active=s.active, q_active=s.bactive)
         with jax.named_scope("pair_sums"):
             ax, az = water_sums(self.k, params.alpha, s.x, s.z, s.u, s.w, s.rho, s.mass, nb.index)
-            bx, bz = jnp.asarray(self.bnx, s.x.dtype), jnp.asarray(self.bnz, s.x.dtype)
             bw = jnp.where(self.on_box, s.body.w, 0.0).astype(s.x.dtype)
-            wx, wz, fx, fz = boundary_sums(self.k, s.bx, s.bz, bx, bz, bw, s.x, s.z, s.u, s.w, s.mass, nbb.index)
+            wx, wz, fx, fz = boundary_sums(self.k, s.bx, s.bz, s.bnx, s.bnz, bw, s.x, s.z, s.u, s.w, s.mass, nbb.index)
         return s, nb, Rates(ax=ax + wx, az=az + wz, fx=fx, fz=fz)
 
     def box_force(self, s: SphState, r: Rates, params) -> FluidForce:
         fz = jnp.sum(jnp.where(self.on_box, r.fz, 0.0))
         fx = -jnp.sum(jnp.where(self.on_box, r.fx, 0.0))  # positive pressing the box toward the wall
-        _, fx_hydro = still_water_forces(s.body.z, params.depth, self.model.length, self.model.height)
+        _, fx_hydro = still_water_forces(s.body.z, params.depth, params.length, self.model.height)
         zero = jnp.zeros_like(fz)
         return FluidForce(fz0=fz, fz1=zero, fx0=fx, fx1=zero, fx_hydro=fx_hydro)
 
@@ -201,11 +258,12 @@ class SphSolver:
             body, forces = self.move_body(s, r, params, t_new)
         with jax.named_scope("integrate"):
             u = s.u + dt * r.ax
-            w = s.w + dt * (r.az - G)
+            w = jnp.where(s.active, s.w + dt * (r.az - G), 0.0)  # padding: no pairs, no gravity
             drho = continuity(self.k, s.x, s.z, u, w, s.rho, s.mass, nb.index)  # new velocities
-        a = jnp.max(jnp.sqrt(r.ax * r.ax + (r.az - G) ** 2))
+        a = jnp.max(jnp.where(s.active, jnp.sqrt(r.ax * r.ax + (r.az - G) ** 2), 0.0))
         return SphState(t=t_new, n=n_new, x=s.x + dt * u, z=s.z + dt * w, u=u, w=w, rho=s.rho + dt * drho,
-                        mass=s.mass, pid=s.pid, bx=s.bx, bz=self.boundary_z(body.z, s.bz), body=body, forces=forces,
+                        mass=s.mass, pid=s.pid, active=s.active, bx=s.bx, bz=self.boundary_z(body.z, s.bz, s.bzrel),
+                        bzrel=s.bzrel, bnx=s.bnx, bnz=s.bnz, bactive=s.bactive, body=body, forces=forces,
                         occupancy=jnp.maximum(s.occupancy, nb.occupancy), a_max=jnp.maximum(s.a_max, a))
 
     # -- what the driver reads -----------------------------------------------------
@@ -217,11 +275,16 @@ class SphSolver:
 
     def observe(self, s: SphState, params) -> Observation:
         return Observation(
-            eta=self.surface_height(s, self.gauges_x) - self.level, z=s.body.z, w=s.body.w, forces=s.forces,
+            eta=self.surface_height(s, self.gauges_x) - self.still_level(params), z=s.body.z, w=s.body.w, forces=s.forces,
             water_volume=jnp.sum(s.mass / s.rho),
             diagnostics={"max_speed": self.max_speed(s), "density_error": self.density_error(s),
                          "neighbour_run": s.occupancy.astype(s.x.dtype), "t_stop": s.body.t_stop},
         )  # fmt: skip
+
+    def still_level(self, params):
+        """The still-water level the gauges read eta from: this member's depth (a dam
+        break: the column's top, as the grid's)."""
+        return params.depth if self.scene.water.column is None else self.level
 
     def max_speed(self, s):
         return jnp.sqrt(jnp.max(s.u * s.u + s.w * s.w))
@@ -233,16 +296,18 @@ class SphSolver:
         """Water particles beyond the wall-particle lines (through a wall)."""
         off = 0.5 * self.plan.dp
         out = (s.x < -off) | (s.x > self.plan.length + off) | (s.z < -off)
-        return jnp.sum(out).astype(s.x.dtype)
+        return jnp.sum(out & s.active).astype(s.x.dtype)
 
-    def inside_box(self, s: SphState):
-        """Water particles inside the box's particle envelope (the box was penetrated)."""
+    def inside_box(self, s: SphState, length=None):
+        """Water particles inside the box's particle envelope (the box was penetrated);
+        length: the member's box length (default the scene's)."""
         if self.box is None:
             return jnp.zeros((), s.x.dtype)
+        length = self.box.length if length is None else length
         d = 0.5 * self.plan.dp
         zb = s.body.z
-        inside = (s.x < self.box.length - d) & (s.z > zb + d) & (s.z < zb + self.box.height - d)
-        return jnp.sum(inside).astype(s.x.dtype)
+        inside = (s.x < length - d) & (s.z > zb + d) & (s.z < zb + self.box.height - d)
+        return jnp.sum(inside & s.active).astype(s.x.dtype)
 
     def guards(self, s: SphState, params) -> dict:
         dt_force = 0.25 * jnp.sqrt(self.plan.h / jnp.maximum(s.a_max, 1e-12))
@@ -255,12 +320,14 @@ class SphSolver:
             "time step over its force limit dt / (0.25 sqrt(h/|a|max))": (self.plan.dt / dt_force, 1.0),
         }  # fmt: skip
         if self.box is not None:
-            g["water particles inside the box"] = (self.inside_box(s), 0.0)
+            g["water particles inside the box"] = (self.inside_box(s, params.length), 0.0)
             g["box penetration below the bottom [m]"] = (-s.body.z, 0.5 * self.plan.stop_length)
         return g
 
     def fields(self, s: SphState) -> dict:
-        """Water particles in their initial order: x, z, u, w [m, m/s], p [Pa]."""
-        order = jnp.argsort(s.pid)
-        pick = lambda a: np.asarray(a[order])
+        """Water particles in their initial order: x, z, u, w [m, m/s], p [Pa] (the
+        active ones: a member's padding is left out)."""
+        order = np.asarray(jnp.argsort(s.pid))
+        order = order[np.asarray(s.active)[order]]
+        pick = lambda a: np.asarray(a)[order]
         return {"x": pick(s.x), "z": pick(s.z), "u": pick(s.u), "w": pick(s.w), "p": pick(pressure(s.rho, self.k.B))}
