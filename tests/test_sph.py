@@ -91,6 +91,27 @@ def test_sorted_cells_find_exactly_the_brute_force_pairs(name):
     assert candidate_pairs(nb, xs, zs, support) == brute_force_pairs(xs, zs, support)
 
 
+def test_inactive_particles_are_in_no_pair():
+    """The padding of a sweep member: inactive particles sort last, and the candidates
+    hold exactly the brute-force pairs among the active ones (as queries the inactive
+    have none, and none of them is anybody's candidate), also for boundary queries."""
+    support = 0.01
+    pts = _configurations(np.random.default_rng(7), support)["uniform"]
+    active = np.random.default_rng(1).random(len(pts)) < 0.7
+    grid = CellGrid.covering(0.0, 10 * support, 0.0, 10 * support, support, 256)
+    x, z, on = jnp.asarray(pts[:, 0]), jnp.asarray(pts[:, 1]), jnp.asarray(active)
+    order = sort_order(grid, x, z, on)
+    xs, zs, ons = x[order], z[order], np.asarray(on[order])
+    assert ons[: active.sum()].all() and not ons[active.sum():].any()
+    nb = candidates(grid, xs, zs, active=jnp.asarray(ons))
+    n = int(active.sum())
+    assert candidate_pairs(nb, xs, zs, support) == brute_force_pairs(xs[:n], zs[:n], support)
+    q_on = jnp.asarray(np.arange(len(pts)) % 2 == 0)
+    nbb = candidates(grid, xs, zs, x, z, active=jnp.asarray(ons), q_active=q_on)
+    idx = np.asarray(nbb.index)
+    assert (idx[~np.asarray(q_on)] == -1).all() and idx.max() < n
+
+
 def test_window_overflow_is_reported_not_silent():
     support = 0.01
     pts = _configurations(np.random.default_rng(7), support)["cluster"]
