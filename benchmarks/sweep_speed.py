@@ -4,9 +4,10 @@ For each solver (Case II, coarse, float32, --t-end of simulated time), one jitte
 is timed for a single member and for a vmapped batch of 8 (median of repeats, compile
 apart, in the same process). Reported: t(batch of 8) / (8 t(one)) (below 1: vmap beats a
 Python loop of single runs) and the compiled memory per member (XLA's temp + output
-bytes of the batch over 8). Also the wall time of the coarse Table 1 sweep (--table1).
+bytes of the batch over 8). Also the wall time of the coarse Table 1 sweep (--table1: 19
+tests, 2 s, one vmapped sweep per depth; --table1-solvers rans,sph).
 
-    python benchmarks/sweep_speed.py [--t-end 0.3] [--repeats 3] [--table1]
+    python benchmarks/sweep_speed.py [--t-end 0.3] [--repeats 3] [--table1 [--table1-solvers rans,sph]]
 """
 
 from __future__ import annotations
@@ -59,7 +60,9 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=0.3)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--solvers", default="rans,sph", help="'' keeps the batch-of-8 figures already in the JSON")
-    ap.add_argument("--table1", action="store_true", help="also time the coarse Table 1 sweep (2 s, grid)")
+    ap.add_argument("--table1", action="store_true", help="also time the coarse Table 1 sweep (2 s)")
+    ap.add_argument("--table1-solvers", default="rans", help="solvers of the Table 1 sweep (default rans)")
+    ap.add_argument("--strategy", default="vmap", choices=("vmap", "loop"), help="the Table 1 sweep's strategy")
     args = ap.parse_args()
     if args.solvers:
         cases = [measure(s, args.t_end, args.repeats) for s in args.solvers.split(",")]
@@ -67,11 +70,17 @@ def main() -> None:
         cases = json.loads((RESULTS / "sweep_speed.json").read_text())["cases"]
     data = {"cases": cases, "precision": "float32", "resolution": "coarse", "threads": "XLA default (all cores)"}
     if args.table1:
-        t0 = time.perf_counter()
-        res = table1_sweep("rans", resolution="coarse", progress=False)
-        data["table1"] = {"wall_s": time.perf_counter() - t0, "t_end": 2.0, "members": sum(r.n for r in res.values()),
-                          "failed": {f"L{round(100 * k)}": v.failed for k, v in res.items()}}
-        print(f"Table 1 sweep (coarse, 2 s, grid): {data['table1']['wall_s']:.0f} s")
+        old = json.loads((RESULTS / "sweep_speed.json").read_text()).get("table1", {}) if not args.solvers else {}
+        data["table1"] = old if "rans" in old or "sph" in old else {}
+        for name in args.table1_solvers.split(","):
+            t0 = time.perf_counter()
+            res = table1_sweep(name, resolution="coarse", progress=False, strategy=args.strategy,
+                               out=RESULTS / "table1")
+            data["table1"][name] = {"wall_s": time.perf_counter() - t0, "t_end": 2.0, "strategy": args.strategy,
+                                    "members": sum(r.n for r in res.values()),
+                                    "groups": {f"H{round(100 * k)}": v.n for k, v in res.items()},
+                                    "failed": {f"H{round(100 * k)}": v.failed for k, v in res.items()}}
+            print(f"Table 1 sweep (coarse, 2 s, {name}): {data['table1'][name]['wall_s']:.0f} s")
     write("sweep_speed", data)
 
 

@@ -99,9 +99,48 @@ def sweep_table(d) -> list[str]:
         rows.append(f"| {c['solver']} | {c['t_end']} | {c['single']['median_s']:.2f} | {c['batch8']['median_s']:.2f} "
                     f"| {c['ratio_batch8_over_8_single']:.2f} | {c['single']['compile_s']:.0f} / "
                     f"{c['batch8']['compile_s']:.0f} | {c['bytes_per_member'] / 2**20:.1f} |")
-    if "table1" in d:
-        t = d["table1"]
-        rows += ["", f"Table 1 as a sweep (grid, coarse, {t['t_end']} s, {t['members']} tests): {t['wall_s']:.0f} s wall."]
+    for name, t in d.get("table1", {}).items():
+        if isinstance(t, dict) and "wall_s" in t:
+            n_failed = sum(len(v) for v in t["failed"].values())
+            rows += ["", f"Table 1 as a sweep ({SOLVER_NAMES.get(name, name)}, coarse, {t['t_end']} s, {t['members']} tests, "
+                         f"one {t['strategy']} sweep per depth): {t['wall_s'] / 60:.1f} min wall, {n_failed} failed."]
+    return rows
+
+
+SOLVER_NAMES = {"rans": "grid", "sph": "SPH"}
+
+
+def stability_table(d) -> list[str]:
+    """The stability map's outcome per (solver, resolution, dt multiple) and the Table 1
+    margins (benchmarks/stability.py)."""
+    m = d["machine"]
+    rows = [f"Stability map, Case II with drop heights {', '.join(f'{100 * s:+.0f}' for s in d['starts'])} cm x box "
+            f"densities {', '.join(f'{v:g}' for v in d['densities'])} kg/m^3 ({m['cpu_count']} cores, "
+            f"{m['date'][:10]}; `benchmarks/stability.py`): runs complete / run, and the guards that stopped the "
+            "others:", "", "| solver | resolution | t_end [s] | dt x planned | complete | stopped by |",
+            "|---|---|---|---|---|---|"]
+    for mp in d["maps"]:
+        for s in d["dt_scales"]:
+            r = [x for x in mp["members"] if x["dt_scale"] == s]
+            causes: dict = {}
+            for x in r:
+                if not x["ok"]:
+                    key = f"{x['cause']} ({100 * x['start']:+.0f} cm, {x['density']:g})"
+                    causes[key] = causes.get(key, 0) + 1
+            rows.append(f"| {SOLVER_NAMES.get(mp['solver'], mp['solver'])} | {mp['resolution']} | {mp['t_end']} "
+                        f"| {s:g} | {sum(x['ok'] for x in r)}/{len(r)} | {'; '.join(causes) or '-'} |")
+    margins = d.get("table1_margins", {})
+    if "rans" in margins:
+        vals = {k: v["dt_margin_cfl"] for k, v in margins["rans"].items() if v.get("failed") is None}
+        worst = min(vals, key=vals.get)
+        rows += ["", f"Table 1 at the coarse preset (2 s, grid): the CFL guard admits dt x {min(vals.values()):.2f} "
+                     f"(worst test {worst}) to x {max(vals.values()):.2f} of the planned step; "
+                     f"{len(margins['rans']) - len(vals)} tests failed."]
+    if "sph" in margins:
+        vals = {k: v["mach_headroom"] for k, v in margins["sph"].items() if v.get("failed") is None}
+        worst = min(vals, key=vals.get)
+        rows += ["", f"Table 1 at the coarse preset (2 s, SPH): Mach headroom 0.3 / max(|v| / c0) from "
+                     f"{min(vals.values()):.2f} (worst test {worst}) to {max(vals.values()):.2f}."]
     return rows
 
 
@@ -112,7 +151,7 @@ def tables() -> str:
     for name, fn in (("grid_speed", speed_table), ("grid_validation", validation_table), ("sph_speed", sph_speed_table),
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
-                     ("sweep_speed", sweep_table)):
+                     ("sweep_speed", sweep_table), ("stability", stability_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]

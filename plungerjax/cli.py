@@ -91,7 +91,8 @@ def cmd_run(args) -> int:
     return 0
 
 
-SWEEP_FLAGS = {"drop_height": "start", "mu": "friction", "alpha": "alpha", "density": "density", "depth": "depth"}
+SWEEP_FLAGS = {"drop_height": "start", "mu": "friction", "alpha": "alpha", "density": "density", "depth": "depth",
+               "box_length": "length"}
 
 
 def cmd_sweep(args) -> int:
@@ -104,16 +105,16 @@ def cmd_sweep(args) -> int:
     if args.table1:
         results = table1_sweep(args.solver, resolution=args.resolution or "coarse", precision=args.precision,
                                t_end=args.t_end, progress=progress, out=out)
-        for length, sw in results.items():
-            png = plot_sweep([sw], out / f"table1-L{round(100 * length)}-{args.solver}-sweep.png")
+        for depth, sw in results.items():
+            png = plot_sweep([sw], out / f"table1-H{round(100 * depth)}-{args.solver}-sweep.png")
             print(f"wrote {png}")
         print(f"wrote {out / f'table1-{args.solver}.csv'}")
         return 0
     axes = {SWEEP_FLAGS[k]: parse_values(getattr(args, k), k.replace("_", "-"))
             for k in SWEEP_FLAGS if getattr(args, k) is not None}
     if not axes:
-        raise SceneError("sweep", "no axis", "at least one of --drop-height, --mu, --alpha, --density, --depth "
-                         "(or --table1)")
+        raise SceneError("sweep", "no axis", "at least one of --drop-height, --mu, --alpha, --density, --depth, "
+                         "--box-length (or --table1)")
     scene = load(args.case)
     sw = sweep(scene, args.solver, mode="zip" if args.zip else "product", resolution=args.resolution,
                precision=args.precision, t_end=args.t_end, batch_size=args.batch_size, progress=progress, out=out,
@@ -174,15 +175,23 @@ def cmd_figures(args) -> int:
 
     from .io import atomic_path, read_result
     from .paper import case_numbers, comparison_rows, markdown_table
-    from .plots import paper_figures
+    from .plots import paper_figures, plot_sweep
+    from .sweep import is_sweep_file, read_sweep
 
     groups: dict[str, list] = {}
+    sweeps: dict[str, list] = {}
     for path in args.files:
         if not Path(path).is_file():
             raise SceneError("FILE", path, "an existing results file (.h5)")
+        if is_sweep_file(path):
+            sw = read_sweep(path)
+            sweeps.setdefault(sw.result.scene.name, []).append(sw)
+            continue
         r = read_result(path)
         groups.setdefault(r.scene.name, []).append(r)
     out = Path(args.out)
+    for name, sws in sweeps.items():  # the solvers' sweeps of one scene, overlaid
+        print(f"wrote {plot_sweep(sws, out / f'{name}-sweep.png')}")
     for name, results in groups.items():
         written = paper_figures(results, out, animation=not args.no_animation)
         table = out / f"{name}-numbers.md"
@@ -268,9 +277,10 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--mu", metavar="SPEC", help="box friction coefficient values")
     w.add_argument("--alpha", metavar="SPEC", help="SPH artificial viscosity values")
     w.add_argument("--density", metavar="SPEC", help="box density values [kg/m^3]")
-    w.add_argument("--depth", metavar="SPEC", help="still-water depth values [m] (grid solver)")
+    w.add_argument("--depth", metavar="SPEC", help="still-water depth values [m]")
+    w.add_argument("--box-length", metavar="SPEC", help="box length values [m]")
     w.add_argument("--zip", action="store_true", help="pair the axes element by element (default: their product)")
-    w.add_argument("--table1", action="store_true", help="all 19 Table 1 tests (grid, coarse by default)")
+    w.add_argument("--table1", action="store_true", help="all 19 Table 1 tests (coarse by default)")
     w.add_argument("--resolution", choices=sorted(PRESETS))
     w.add_argument("--precision", choices=("float32", "float64"))
     w.add_argument("--t-end", type=float, help="duration [s]")
@@ -300,7 +310,8 @@ def parser() -> argparse.ArgumentParser:
     k.set_defaults(func=cmd_calibrate)
 
     f = sub.add_parser("figures", help="the paper's figures and numbers from results files (grid and SPH overlaid)")
-    f.add_argument("files", nargs="+", metavar="FILE", help="results files (.h5), any cases and solvers")
+    f.add_argument("files", nargs="+", metavar="FILE",
+                   help="results files (.h5), any cases and solvers; sweep files of one scene are overlaid")
     f.add_argument("--out", default="results/figures", help="output folder (default: results/figures)")
     f.add_argument("--no-animation", action="store_true", help="skip the GIF")
     f.set_defaults(func=cmd_figures)

@@ -78,6 +78,20 @@ def _plot_particles(result, path, k) -> Path:
     return _save(fig, path)
 
 
+def _lines_along(values: dict, name: str, axes_names) -> list:
+    """Member indices of each line along axis `name`: the members that share the values
+    of the other swept axes. In a zipped sweep of several axes no two do: one group, drawn
+    as points only."""
+    others = [n for n in axes_names if n != name]
+    keys = [tuple(float(values[o][i]) for o in others) for i in range(len(values[name]))]
+    groups: dict = {}
+    for i, key in enumerate(keys):
+        groups.setdefault(key, []).append(i)
+    if others and all(len(m) == 1 for m in groups.values()):
+        return [np.arange(len(keys))]
+    return [np.asarray(m) for m in groups.values()]
+
+
 def plot_sweep(sweeps, path) -> Path:
     """Leading-wave height / depth and arrival time at each gauge against each swept
     parameter; several sweeps (e.g. grid and SPH of the same axes) overlaid."""
@@ -95,12 +109,16 @@ def plot_sweep(sweeps, path) -> Path:
         for k, sw in enumerate(sweeps):
             lw = leading_waves(sw)
             v = np.asarray(sw.values[name])
-            order = np.argsort(v, kind="stable")
-            for g, x in enumerate(x_g):
-                style = dict(marker=markers[k % len(markers)], ms=4, ls="-" if k == 0 else "--", color=f"C{g}",
-                             label=f"{sw.result.solver}, x = {x:.2f} m")
-                axs[0, j].plot(v[order], lw["height"][order, g], **style)
-                axs[1, j].plot(v[order], lw["arrival"][order, g], **style)
+            lines = _lines_along(sw.values, name, axes_names)
+            zipped = len(lines) == 1 and len(axes_names) > 1
+            for n, members in enumerate(lines):
+                order = members[np.argsort(v[members], kind="stable")]
+                for g, x in enumerate(x_g):
+                    line = ("-" if k == 0 else "--") if len(order) > 1 and not zipped else ""
+                    style = dict(marker=markers[k % len(markers)], ms=4, ls=line, color=f"C{g}", lw=1.0,
+                                 label=f"{sw.result.solver}, x = {x:.2f} m" if n == 0 else None)
+                    axs[0, j].plot(v[order], lw["height"][order, g], **style)
+                    axs[1, j].plot(v[order], lw["arrival"][order, g], **style)
         unit = UNITS[name]
         axs[1, j].set_xlabel(f"{name} [{unit}]" if unit != "1" else f"{name} [-]")
         axs[0, j].set_ylabel("leading crest / depth [-]")

@@ -38,15 +38,16 @@ class Observation(eqx.Module):
 _PENDING: dict = {}
 
 
-def get_solver(name: str, scene, plan, trajectory=None):
+def get_solver(name: str, scene, plan, trajectory=None, members=()):
     """The solver called `name`, built for (scene, plan); `trajectory` (sph.trajectory
-    .Trajectory) drives the box when plan.box_motion is "prescribed"."""
+    .Trajectory) drives the box when plan.box_motion is "prescribed"; `members`: a
+    sweep's member scenes (SPH lays out and pads their particles)."""
     if name in _PENDING:
         raise SolverNotAvailable(f"{_PENDING[name]}; available now: {', '.join(available())}")
     if name == "sph":
         from .sph.solver import SphSolver
 
-        return SphSolver(scene, plan, trajectory=trajectory)
+        return SphSolver(scene, plan, trajectory=trajectory, members=members)
     if name == "rans":
         from .rans.solver import RansSolver
 

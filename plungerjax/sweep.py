@@ -7,18 +7,21 @@
     friction  box-wall friction coefficient mu [-]                           (alias mu)
     alpha     SPH artificial viscosity alpha (Eq. 16) [-]
     density   box density rho_b [kg m^-3]
-    depth     still-water depth h [m] (grid solver: same grid, different fill)
+    depth     still-water depth h [m]
+    length    box length L [m] (alias box_length)
 
-All members share one plan, the *envelope*: the plan of the scene with the largest depth
-and the largest start, which has the largest speed bound (so the shortest dt) and the
+All members share one plan, the *envelope*: the plan of the scene with the largest depth,
+start and box length, which has the largest speed bound (so the shortest dt) and the
 tallest (and, for SPH, longest) domain of them all. A member therefore equals a single run
 of its parameters with that plan (tests/test_sweep.py: to 1e-10 in float64), not a run
-with its own, longer dt. Box length changes the grid's cut-cell geometry and SPH's box
-particles, which are static: `table1_sweep` groups the catalogue by box length.
+with its own, longer dt. Sweeps whose members differ a lot in speed bound are better split
+into several sweeps: `table1_sweep` runs one per water depth.
 
-SPH: the water lattice is static, so members must share it: depth is not swept, and the
-starts must all leave the lattice unchanged (aerial starts, or equal submerged ones).
-Padding the lattice to the deepest member with masked particles is the way to lift this.
+Geometry per member. Grid: the same cells, a different fill (depth) and cut-cell
+footprint (length, rans/box.py: traced in params.length). SPH: each member's particles
+(its water lattice, its box) are laid out on the host and padded to the largest counts
+with inactive particles (mass 0, in no cell, no candidates, never moved: sph/solver.py
+`Layout`, sph/neighbours.py), so the members are one static shape.
 
 Members run in batches (`batch_size`, default: what fits `memory_budget`); the batch axis
 is sharded over `jax.devices()` (`jax.sharding`, one mesh axis "sweep"); with several
@@ -49,9 +52,10 @@ from .params import Params
 from .progress import ProgressBar
 from .simulate import _chunk_fn, _chunk_plan, _record, check_guards, guard_limits
 
-AXES = ("start", "friction", "alpha", "density", "depth")
-ALIASES = {"drop_height": "start", "mu": "friction"}
-UNITS = {"start": "m", "friction": "1", "alpha": "1", "density": "kg m^-3", "depth": "m"}
+AXES = ("start", "friction", "alpha", "density", "depth", "length")
+ALIASES = {"drop_height": "start", "mu": "friction", "box_length": "length"}
+UNITS = {"start": "m", "friction": "1", "alpha": "1", "density": "kg m^-3", "depth": "m", "length": "m"}
+POSITIVE = ("density", "depth", "length")
 MEMORY_BUDGET = 4 * 2**30  # [bytes] per batch, default
 WORK_FACTOR = 24  # live arrays of a step over the state size (measured: see batch_size)
 
@@ -86,9 +90,9 @@ def canonical_axes(axes: dict) -> dict:
             raise SceneError(f"sweep.{key}", vals, "a non-empty list of numbers")
         if not np.all(np.isfinite(v)):
             raise SceneError(f"sweep.{key}", list(v), "finite numbers")
-        bad = v[v <= 0] if key in ("density", "depth") else v[v < 0] if key in ("friction", "alpha") else v[:0]
+        bad = v[v <= 0] if key in POSITIVE else v[v < 0] if key in ("friction", "alpha") else v[:0]
         if bad.size:
-            raise SceneError(f"sweep.{key}", float(bad[0]), "> 0" if key in ("density", "depth") else ">= 0")
+            raise SceneError(f"sweep.{key}", float(bad[0]), "> 0" if key in POSITIVE else ">= 0")
         out[key] = v
     if not out:
         raise SceneError("sweep axes", "none", f"at least one of {', '.join(AXES)}")
@@ -109,54 +113,54 @@ def members(axes: dict, mode: str = "product") -> dict:
     raise SceneError("sweep mode", mode, "'product' or 'zip'")
 
 
-def member_scene(scene, depth=None, start=None):
-    """`scene` with another still-water depth and/or start (validated)."""
+GEOMETRY = ("depth", "start", "length")  # the axes that change a member's scene
+
+
+def member_scene(scene, depth=None, start=None, length=None):
+    """`scene` with another still-water depth, start and/or box length (validated)."""
     from .scene import validate
 
     water = scene.water if depth is None else dataclasses.replace(scene.water, depth=float(depth))
     box = scene.box
-    if start is not None:
-        if box is None:
-            raise SceneError("sweep.start", start, "a scene with a box")
-        box = dataclasses.replace(box, start=float(start))
+    for name, value in (("start", start), ("length", length)):
+        if value is not None:
+            if box is None:
+                raise SceneError(f"sweep.{name}", value, "a scene with a box")
+            box = dataclasses.replace(box, **{name: float(value)})
     s = scene.replace(water=water, box=box)
     validate(s)
     return s
 
 
+def _geometry(values: dict, i: int) -> dict:
+    return {k: (float(values[k][i]) if k in values else None) for k in GEOMETRY}
+
+
 def envelope_scene(scene, values: dict):
-    """The member scene with the largest depth and start: its plan covers every member."""
-    depth = float(np.max(values["depth"])) if "depth" in values else None
-    start = float(np.max(values["start"])) if "start" in values else None
-    return member_scene(scene, depth, start)
+    """The member scene with the largest depth, start and length: its plan covers every
+    member."""
+    return member_scene(scene, **{k: (float(np.max(values[k])) if k in values else None) for k in GEOMETRY})
 
 
-def _check_members(scene, solver: str, plan, values: dict) -> None:
-    """Every member is a valid scene; SPH members share the envelope's water lattice."""
+def member_scenes(scene, values: dict) -> list:
+    """Every member's scene (errors name the member)."""
     n = len(next(iter(values.values())))
+    out = []
     for i in range(n):
         try:
-            member_scene(scene, values.get("depth", [None] * n)[i], values.get("start", [None] * n)[i])
+            out.append(member_scene(scene, **_geometry(values, i)))
         except SceneError as e:
             raise SceneError(f"sweep member {i}: {e.field}", e.value, e.allowed) from None
-    if solver == "sph":
-        if "depth" in values and np.ptp(values["depth"]) > 0:
-            raise SceneError("sweep.depth", list(values["depth"]),
-                             "one value for SPH (its water lattice is static; sweep depth with the grid solver)")
-        if "start" in values:
-            from .sph.particles import FLUID, initial_particles
+    return out
 
-            def water(sc):
-                p = initial_particles(sc, plan.length, plan.height, plan.dp, plan.c0)
-                return p.x[p.kind == FLUID], p.z[p.kind == FLUID]
 
-            ref = water(envelope_scene(scene, values))
-            for s in np.unique(values["start"]):
-                x, z = water(member_scene(scene, start=s))
-                if x.shape != ref[0].shape or not (np.allclose(x, ref[0]) and np.allclose(z, ref[1])):
-                    raise SceneError("sweep.start", float(s),
-                                     f"a start that keeps SPH's water lattice (>= {plan.dp / 2:g} m above the SWL "
-                                     "for all members, or one submerged value)")
+def _member_layouts(values: dict) -> tuple[list, np.ndarray]:
+    """The distinct geometries (as member indices) and each member's index into them:
+    SPH builds one particle layout per distinct geometry."""
+    n = len(next(iter(values.values())))
+    keys = [tuple(_geometry(values, i).values()) for i in range(n)]
+    distinct = list(dict.fromkeys(keys))
+    return [keys.index(k) for k in distinct], np.array([distinct.index(k) for k in keys])
 
 
 def member_params(base: Params, values: dict, dtype) -> Params:
@@ -211,16 +215,16 @@ def _one_by_one(f):
     return g
 
 
-def _run_batch(solver, params, plan, sharding, bar, t_done: float, strategy: str = "vmap"):
+def _run_batch(solver, params, plan, sharding, bar, t_done: float, strategy: str = "vmap", layouts=None):
     """One batch in chunks of time, the members vmapped (or, strategy "loop", one after
     another through the same compiled chunk); returns (obs with a leading member axis,
-    {member: reason it stopped})."""
+    {member: reason it stopped}). layouts: SPH's per-member particle layouts."""
     limits = guard_limits(solver, _take(params, 0))
     params = _place(params, sharding)
     batched = _vectorized if strategy == "vmap" else _one_by_one
     init = batched(solver.init)
     record = batched(lambda s, p: _record(solver, s, p))
-    state = init(params)
+    state = init(params) if layouts is None else init(params, _place(layouts, sharding))
     first_obs, first_guard = record(state, params)
     parts, guards = [jax.tree_util.tree_map(lambda a: np.asarray(a)[:, None], first_obs)], [first_guard]
     compiled = {}
@@ -281,13 +285,19 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
         raise SceneError("strategy", strategy, "'vmap' or 'loop'")
     values = members(canonical_axes(axes), mode)
     n = len(next(iter(values.values())))
+    scenes = member_scenes(scene, values)
     env = envelope_scene(scene, values)
     if plan is None:
         plan = make_plan(env, solver, resolution=resolution, precision=precision, t_end=t_end, **(switches or {}))
-    _check_members(scene, solver, plan, values)
     if plan.precision == "float64" and not jax.config.jax_enable_x64:
         jax.config.update("jax_enable_x64", True)
-    sol = get_solver(solver, env, plan)
+    layouts = None
+    if solver == "sph":
+        firsts, which = _member_layouts(values)
+        sol = get_solver(solver, env, plan, members=[scenes[i] for i in firsts])
+        layouts = _take(sol.layouts, which)
+    else:
+        sol = get_solver(solver, env, plan)
     base = (scene.params() if base_params is None else base_params).astype(plan.dtype)
     params = member_params(base, values, plan.dtype)
     n_dev = len(jax.devices()) if n_devices is None else int(n_devices)
@@ -309,7 +319,7 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
             sharding = _sharding(n_dev) if len(idx_run) % n_dev == 0 and n_dev > 1 else None
             used = max(used, n_dev if sharding is not None else 1)
             obs, bad = _run_batch(sol, _take(params, idx_run), plan, sharding if strategy == "vmap" else None, bar,
-                                  b * plan.t_end, strategy)
+                                  b * plan.t_end, strategy, None if layouts is None else _take(layouts, idx_run))
             obs_parts.append(_take(obs, slice(0, len(idx))))
             failed.update({lo + i: why for i, why in bad.items() if i < len(idx)})
             if failed and on_failure == "raise":
@@ -342,6 +352,12 @@ def write_sweep(sweep_result: SweepResult, path) -> Path:
         g.create_dataset("failed", data=[sweep_result.failed.get(i, "") for i in range(sweep_result.n)],
                          dtype=h5py.string_dtype())
     return path
+
+
+def is_sweep_file(path) -> bool:
+    """A results file with a /sweep group (written by `write_sweep`)."""
+    with h5py.File(path, "r") as f:
+        return "sweep" in f
 
 
 def read_sweep(path) -> SweepResult:
@@ -391,26 +407,25 @@ def parse_values(spec: str, name: str) -> np.ndarray:
 
 
 def table1_sweep(solver: str = "rans", *, resolution="coarse", precision=None, t_end=None, progress=None,
-                 out=None, on_failure="mark") -> dict:
-    """All 19 Table 1 tests: one vmapped sweep (depth, start zipped) per box length, as
-    box length fixes static geometry. Returns {box length [m]: SweepResult}; with `out`,
-    writes `table1-L<cm>-<solver>-sweep.h5` per length and `table1-<solver>.csv`."""
+                 out=None, on_failure="mark", strategy: str = "vmap") -> dict:
+    """All 19 Table 1 tests, one vmapped sweep (box length and start zipped) per water
+    depth: each depth gets its own plan (the domain height and the speed bound, so dt,
+    follow the depth), where one envelope plan for all 19 would run every test at the
+    deepest test's dt in its tallest domain. Returns {depth [m]: SweepResult}; with
+    `out`, writes `table1-H<cm>-<solver>-sweep.h5` per depth and `table1-<solver>.csv`."""
     from .scene import TABLE1, from_name
 
-    if solver != "rans":
-        raise SceneError("solver", solver, "rans for the Table 1 sweep (SPH cannot sweep depth yet)")
     groups: dict = {}
     for name in TABLE1:
         s = from_name(name)
-        groups.setdefault(s.box.length, []).append(s)
+        groups.setdefault(s.water.depth, []).append(s)
     results = {}
-    for length, scenes in sorted(groups.items()):
-        depth = [s.water.depth for s in scenes]
-        start = [s.box.start for s in scenes]
-        base = scenes[0].replace(name=f"table1-L{round(100 * length)}")
-        results[length] = sweep(base, solver, mode="zip", resolution=resolution, precision=precision, t_end=t_end,
-                                progress=progress, on_failure=on_failure, labels=[s.name for s in scenes],
-                                depth=depth, start=start)
+    for depth, scenes in sorted(groups.items()):
+        base = scenes[0].replace(name=f"table1-H{round(100 * depth)}")
+        results[depth] = sweep(base, solver, mode="zip", resolution=resolution, precision=precision, t_end=t_end,
+                               progress=progress, on_failure=on_failure, labels=[s.name for s in scenes],
+                               strategy=strategy, length=[s.box.length for s in scenes],
+                               start=[s.box.start for s in scenes])
     if out is not None:
         _write_table1(results, solver, Path(out))
     return results
@@ -420,14 +435,14 @@ def _write_table1(results: dict, solver: str, out: Path) -> None:
     rows = ["test,length_m,depth_m,start_m," + ",".join(
         f"{k}_{x:g}" for x in next(iter(results.values())).result.scene.gauges.x
         for k in ("height_over_depth", "crest_time_s", "arrival_s")) + ",t_stop_s,failed"]
-    for length, sw in results.items():
-        write_sweep(sw, out / f"table1-L{round(100 * length)}-{solver}-sweep.h5")
+    for depth, sw in results.items():
+        write_sweep(sw, out / f"table1-H{round(100 * depth)}-{solver}-sweep.h5")
         lw = leading_waves(sw)
         t_stop = np.asarray(sw.result.body.t_stop)
         for i, name in enumerate(sw.labels):
             cells = [f"{lw[k][i, g]:.5g}" for g in range(lw["height"].shape[1])
                      for k in ("height", "crest_time", "arrival")]
-            rows.append(",".join([name, f"{length:g}", f"{sw.values['depth'][i]:g}", f"{sw.values['start'][i]:g}",
+            rows.append(",".join([name, f"{sw.values['length'][i]:g}", f"{depth:g}", f"{sw.values['start'][i]:g}",
                                   *cells, f"{t_stop[i]:.4g}", str(i in sw.failed).lower()]))
     with atomic_path(out / f"table1-{solver}.csv") as tmp:
         Path(tmp).write_text("\n".join(rows) + "\n")

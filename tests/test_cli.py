@@ -68,12 +68,12 @@ def test_console_script_help():
 
 
 def test_sweep_and_calibrate_commands_refuse_bad_input(tmp_path, capsys):
-    """No run starts: SPH depth sweeps, malformed value specs, records without the
+    """No run starts: a negative box length, malformed value specs, records without the
     scene's gauges, alpha on the grid."""
     from plungerjax.cli import main
 
-    assert main(["sweep", "L10H10P3", "--solver", "sph", "--depth", "0.10,0.12", "--out", str(tmp_path)]) == 1
-    assert "sweep.depth" in capsys.readouterr().err
+    assert main(["sweep", "L10H10P3", "--solver", "sph", "--box-length", "0.10,-0.05", "--out", str(tmp_path)]) == 1
+    assert "sweep.length = -0.05" in capsys.readouterr().err
     assert main(["sweep", "L10H10P3", "--drop-height", "0:0.03", "--out", str(tmp_path)]) == 1
     assert "START:STOP:COUNT" in capsys.readouterr().err
     rec = tmp_path / "rec.csv"
@@ -84,3 +84,34 @@ def test_sweep_and_calibrate_commands_refuse_bad_input(tmp_path, capsys):
     assert main(["calibrate", "L10H10P3", "--param", "alpha", "--records", str(rec), "--out", str(tmp_path)]) == 1
     assert "sph solver" in capsys.readouterr().err
     assert not list(tmp_path.glob("*.h5"))
+
+
+SHORT_FLUME = """
+name = "short"
+[flume]
+length = 0.5
+height = 0.3
+[water]
+depth = 0.1
+[box]
+length = 0.1
+start = 0.01
+[gauges]
+x = [0.2]
+"""
+
+
+def test_sweeps_of_both_solvers_overlaid_from_the_command_line(tmp_path, capsys):
+    """`plungerjax sweep` over box length and depth for the grid and SPH (SPH pads the
+    smaller members' particles), then `plungerjax figures` overlays the two sweep files."""
+    scene = tmp_path / "short.toml"
+    scene.write_text(SHORT_FLUME)
+    out = tmp_path / "out"
+    for solver in ("rans", "sph"):
+        assert main(["sweep", str(scene), "--solver", solver, "--box-length", "0.05,0.10", "--depth", "0.08,0.10",
+                     "--zip", "--resolution", "coarse", "--t-end", "0.06", "--out", str(out), "--quiet"]) == 0
+    files = [str(out / f"short-{s}-sweep.h5") for s in ("rans", "sph")]
+    capsys.readouterr()
+    assert main(["figures", *files, "--out", str(out)]) == 0
+    assert "short-sweep.png" in capsys.readouterr().out
+    assert (out / "short-sweep.png").stat().st_size > 10_000

@@ -45,21 +45,26 @@ def test_value_specs():
             parse_values(bad, "depth")
 
 
-def test_invalid_member_and_sph_limits_are_refused_before_any_run():
+def test_invalid_members_are_refused_before_any_run():
     scene = pj.from_name("L10H10P3")
     with pytest.raises(SceneError, match="sweep member 1: box.start"):
         sweep(scene, "rans", resolution="coarse", t_end=0.01, start=[0.0, -0.2])
-    with pytest.raises(SceneError, match="sweep.depth"):
-        sweep(scene, "sph", resolution="coarse", t_end=0.01, depth=[0.10, 0.12])
-    with pytest.raises(SceneError, match="sweep.start"):  # submerged starts change SPH's water lattice
-        sweep(scene, "sph", resolution="coarse", t_end=0.01, start=[-0.03, 0.03])
+    with pytest.raises(SceneError, match="sweep.length = -0.05: allowed > 0"):
+        sweep(scene, "sph", resolution="coarse", t_end=0.01, box_length=[0.1, -0.05])
+    with pytest.raises(SceneError, match="sweep member 0: box.length"):  # longer than the flume
+        sweep(scene, "rans", resolution="coarse", t_end=0.01, length=[50.0])
 
 
 # -- members equal single runs -------------------------------------------------------------
 def _compare_with_single_runs(sw, scene, solver, indices):
+    """Each member against a single run of its own scene and parameters with the
+    sweep's plan (SPH: its own particles, unpadded)."""
+    from plungerjax.sweep import _geometry, member_scene
+
     for i in indices:
         p = scene.params().replace(**{k: v[i] for k, v in sw.values.items()})
-        single = simulate(sw.result.scene, solver, p, sw.result.plan, progress=False)
+        own = member_scene(scene, **_geometry(sw.values, i))
+        single = simulate(own, solver, p, sw.result.plan, progress=False)
         d_eta = np.max(np.abs(np.asarray(single.gauges.eta) - np.asarray(sw.result.gauges.eta[i])))
         d_z = np.max(np.abs(np.asarray(single.body.z) - np.asarray(sw.result.body.z[i])))
         print(f"\n{solver} member {i}: |d eta| {d_eta:.3g} m, |d z| {d_z:.3g} m")
@@ -68,13 +73,14 @@ def _compare_with_single_runs(sw, scene, solver, indices):
 
 
 def test_grid_sweep_members_equal_single_runs(tmp_path):
-    """Float64, coarse, 0.08 s (the box enters the water at 0.05 s): depth and start
-    zipped, each member against a single run with the sweep's (envelope) plan, to 1e-10 m
-    (measured 6e-11 and 6e-12 m: the CG stops at a relative 1e-10)."""
+    """Float64, coarse, 0.08 s (the box enters the water at 0.05 s): depth, start and box
+    length zipped (0.05 and 0.10 m: another cut-cell footprint on the same grid), each
+    member against a single run of its own scene with the sweep's (envelope) plan, to
+    1e-10 m (measured 6e-11 and 6e-12 m: the CG stops at a relative 1e-10)."""
     jax.config.update("jax_enable_x64", True)
     scene = pj.from_name("L10H10P3")
     sw = sweep(scene, "rans", mode="zip", resolution="coarse", precision="float64", t_end=0.08, out=tmp_path,
-               depth=[0.10, 0.12], start=[0.02, 0.03])
+               depth=[0.10, 0.12], start=[0.02, 0.03], length=[0.05, 0.10])
     assert sw.result.gauges.eta.shape[:1] == (2,) and not sw.failed
     assert sw.result.plan.u_max == pj.plan(pj.from_name("L10H10P3").replace(
         water=pj.Water(depth=0.12)), "rans", resolution="coarse").u_max  # the envelope: deepest, highest
@@ -86,14 +92,17 @@ def test_grid_sweep_members_equal_single_runs(tmp_path):
 
 
 def test_sph_sweep_members_equal_single_runs():
-    """Float64, coarse, 0.04 s, a 0.5 m flume: start and alpha zipped, against single
-    runs, to 1e-10 m."""
+    """Float64, coarse, 0.04 s, a 0.5 m flume: start, alpha, depth and box length zipped;
+    member 1 (8 cm of water, a 5 cm box starting submerged) has fewer water and box
+    particles than the envelope and runs padded with inactive ones; each member against a
+    single run of its own, unpadded scene to 1e-10 m."""
     jax.config.update("jax_enable_x64", True)
     scene = pj.Scene(name="short", flume=pj.Flume(length=0.5, height=0.3), water=pj.Water(depth=0.1),
                      box=pj.Box(length=0.1, start=0.01), gauges=pj.Gauges((0.2,)))
     sw = sweep(scene, "sph", mode="zip", resolution="coarse", precision="float64", t_end=0.04,
-               start=[0.01, 0.03], alpha=[0.05, 0.1])
+               start=[0.01, -0.01], alpha=[0.05, 0.1], depth=[0.10, 0.08], length=[0.10, 0.05])
     _compare_with_single_runs(sw, scene, "sph", [0, 1])
+    assert float(sw.result.body.z[1, -1]) < 0.07  # the submerged box sank
 
 
 _SHARDED = r"""
