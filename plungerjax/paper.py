@@ -243,8 +243,8 @@ def _with_frames(snapshots, every: float, t_end: float) -> tuple[float, ...]:
 def run_case(spec: str, solver: str = "rans", resolution=None, t_end=None, frames=FRAME_EVERY,
              out="results", precision=None, progress=False):
     """The results of one case for the figures: read from `out/<name>-<solver>.h5` when that
-    file holds exactly this run (same scene, run settings and precision), else run it
-    (writing that file). Returns the `Result`."""
+    file holds exactly this run (same scene, run settings and plan), else run it (writing
+    that file). Returns the `Result`."""
     from .io import read_result
     from .plan import plan as make_plan
     from .scenefile import scene_to_dict
@@ -255,8 +255,7 @@ def run_case(spec: str, solver: str = "rans", resolution=None, t_end=None, frame
     path = Path(out) / f"{scene.name}-{solver}.h5"
     if path.is_file():
         old = read_result(path)
-        if (scene_to_dict(old.scene) == scene_to_dict(scene) and old.solver == solver
-                and old.plan.precision == p.precision):
+        if scene_to_dict(old.scene) == scene_to_dict(scene) and old.solver == solver and old.plan == p:
             return old
     Path(out).mkdir(parents=True, exist_ok=True)
     return simulate(scene, solver, plan=p, progress=progress, out=out)

@@ -14,6 +14,15 @@ speeds the scene can produce, checked at run time by the driver's guards:
                                                     paper grid, after the slamming impulse
                                                     and the enclosed-air fixes), the x-CFL
                                                     uses dx = 2 dz, so CFL <= 0.33 there
+                  1.5 W_c (1 + L / h),              squeeze-out at the impact: the box (length
+                                                    L) meets the water at W_c = sqrt(2 g start)
+                                                    and pushes W_c L per unit time out under its
+                                                    front through the depth h (continuity);
+                                                    measured, coarse grid: 2.0 m/s at L10H6P3's
+                                                    impact (this gives 2.05 / 1.5 without the
+                                                    factor; its CFL guard tripped at 0.501 when
+                                                    the bound was the free fall, 1.99 m/s), 1.37
+                                                    at L10H18P3's (1.20)
                   2 sqrt(g h_w) )                   dam-break front / long-wave scale,
                                                     h_w the highest water (depth, column)
     grid:  dt <= C_cfl min(dx, dz) / u_max          advective CFL, C_cfl = 0.5
@@ -22,7 +31,9 @@ speeds the scene can produce, checked at run time by the driver's guards:
            dt <= 0.2 h / (c0 + u_max)               acoustic CFL
            dt <= 0.25 sqrt(h / g)                   body-force limit
 
-The plan switch `dt_scale` multiplies that dt (a smaller step where a guard trips; the
+The plan switch `u_max` replaces the bound (a sweep plans its envelope domain for its
+members' largest bound, not for the bound of the corner scene of all their maxima). The
+plan switch `dt_scale` multiplies that dt (a smaller step where a guard trips; the
 stability studies of benchmarks/ go past 1). dt is then shortened so that an integer
 number of steps fills one output interval.
 """
@@ -166,6 +177,8 @@ def speed_bound(scene: Scene) -> float:
     u = 2.0 * math.sqrt(G * water_top)
     if scene.box is not None:
         u = max(u, SPLASH * math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
+        impact = math.sqrt(2.0 * G * max(scene.box.start, 0.0))  # the box's speed when it meets the water
+        u = max(u, SPLASH * impact * (1.0 + scene.box.length / max(w.depth, 1e-3)))  # squeeze-out (docstring)
     return u
 
 
@@ -227,7 +240,10 @@ def plan(
     if t_end != scene.run.t_end:
         scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end))
     sp = _spacing(scene, resolution)
-    u_max = speed_bound(scene)
+    u_max = switches.pop("u_max", None)  # a sweep plans for its members' largest bound
+    u_max = speed_bound(scene) if u_max is None else float(u_max)
+    if not u_max > 0:
+        raise SceneError("u_max", u_max, "> 0 m/s (the speed bound to plan for)")
     dt_scale = switches.pop("dt_scale", 1.0)
     if not 0 < dt_scale <= DT_SCALE_MAX:
         raise SceneError("dt_scale", dt_scale, f"(0, {DT_SCALE_MAX}]: a multiple of the planned time step")

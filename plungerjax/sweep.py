@@ -10,9 +10,9 @@
     depth     still-water depth h [m]
     length    box length L [m] (alias box_length)
 
-All members share one plan, the *envelope*: the plan of the scene with the largest depth,
-start and box length, which has the largest speed bound (so the shortest dt) and the
-tallest (and, for SPH, longest) domain of them all. A member therefore equals a single run
+All members share one plan, the *envelope*: the domain of the scene with the largest depth,
+start and box length, the tallest (and, for SPH, longest) of them all, planned for the
+largest of the members' speed bounds (so the shortest of their dt). A member therefore equals a single run
 of its parameters with that plan (tests/test_sweep.py: to 1e-10 in float64), not a run
 with its own, longer dt. Sweeps whose members differ a lot in speed bound are better split
 into several sweeps: `table1_sweep` runs one per water depth.
@@ -288,7 +288,10 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
     scenes = member_scenes(scene, values)
     env = envelope_scene(scene, values)
     if plan is None:
-        plan = make_plan(env, solver, resolution=resolution, precision=precision, t_end=t_end, **(switches or {}))
+        from .plan import speed_bound
+
+        switches = {"u_max": max(speed_bound(s) for s in scenes), **(switches or {})}
+        plan = make_plan(env, solver, resolution=resolution, precision=precision, t_end=t_end, **switches)
     if plan.precision == "float64" and not jax.config.jax_enable_x64:
         jax.config.update("jax_enable_x64", True)
     layouts = None
