@@ -110,6 +110,20 @@ def sweep_table(d) -> list[str]:
 SOLVER_NAMES = {"rans": "grid", "sph": "SPH"}
 
 
+def physics_switches_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Physics switches, Case II, grid, {d['resolution']}, {d['t_end']} s ({m['cpu_count']} cores, "
+            f"{m['date'][:10]}; `benchmarks/physics_switches.py`): time and error against the float64 k-epsilon "
+            "run with the default domain:", "",
+            "| variant | cells | run [s] | x reference | compile [s] | gauge RMS / max | box z RMS [mm] |",
+            "|---|---|---|---|---|---|---|"]
+    for name, r in d["variants"].items():
+        rows.append(f"| {name} | {r['cells']} | {r['timing']['median_s']:.1f} | {r['time_over_reference']:.2f} "
+                    f"| {r['timing']['compile_s']:.0f} | {100 * r['gauge_rms_over_max']:.2f}% "
+                    f"| {1e3 * r['box_z_rms_m']:.3f} |")
+    return rows
+
+
 def stability_table(d) -> list[str]:
     """The stability map's outcome per (solver, resolution, dt multiple) and the Table 1
     margins (benchmarks/stability.py)."""
@@ -151,7 +165,8 @@ def tables() -> str:
     for name, fn in (("grid_speed", speed_table), ("grid_validation", validation_table), ("sph_speed", sph_speed_table),
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
-                     ("sweep_speed", sweep_table), ("stability", stability_table)):
+                     ("sweep_speed", sweep_table), ("stability", stability_table),
+                     ("physics_switches", physics_switches_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]

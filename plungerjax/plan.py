@@ -31,6 +31,10 @@ speeds the scene can produce, checked at run time by the driver's guards:
            dt <= 0.2 h / (c0 + u_max)               acoustic CFL
            dt <= 0.25 sqrt(h / g)                   body-force limit
 
+The plan switch `outlet_buffer` [m] sets how far beyond the last gauge the grid's domain
+reaches its radiation outlet (default OUTLET_BUFFER; benchmarks/physics_switches.py
+measures what a shorter one saves and costs).
+
 The plan switch `u_max` replaces the bound (a sweep plans its envelope domain for its
 members' largest bound, not for the bound of the corner scene of all their maxima). The
 plan switch `dt_scale` multiplies that dt (a smaller step where a guard trips; the
@@ -193,7 +197,7 @@ def _domain_height(scene: Scene, flume_height: float) -> float:
     return min(flume_height, top + headroom)
 
 
-def _domain_length(scene: Scene, solver: str) -> float:
+def _domain_length(scene: Scene, solver: str, outlet_buffer: float = OUTLET_BUFFER) -> float:
     x_far = max(scene.gauges.x)
     if scene.water.column is not None:
         x_far = max(x_far, scene.water.column.width)
@@ -204,7 +208,7 @@ def _domain_length(scene: Scene, solver: str) -> float:
         need = 0.5 * (c * scene.run.t_end + x0 + min(scene.gauges.x)) + 0.05
         need = max(need, x_far + 0.05)
     else:
-        need = x_far + OUTLET_BUFFER
+        need = x_far + outlet_buffer
     return min(scene.flume.length, need)
 
 
@@ -247,7 +251,10 @@ def plan(
     dt_scale = switches.pop("dt_scale", 1.0)
     if not 0 < dt_scale <= DT_SCALE_MAX:
         raise SceneError("dt_scale", dt_scale, f"(0, {DT_SCALE_MAX}]: a multiple of the planned time step")
-    length = _domain_length(scene, solver)
+    buffer = switches.pop("outlet_buffer", OUTLET_BUFFER)
+    if not 0.05 <= buffer <= scene.flume.length:
+        raise SceneError("outlet_buffer", buffer, f"[0.05, {scene.flume.length:g}] m beyond the last gauge")
+    length = _domain_length(scene, solver, buffer)
     height = _domain_height(scene, scene.flume.height)
 
     if solver == "sph":

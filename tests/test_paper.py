@@ -79,7 +79,10 @@ def test_grid_face_forces_balance_the_solvers_fluid_force_and_figures_are_writte
     `plungerjax figures` writes every figure, the animation and the numbers."""
     out = tmp_path / "res"
     r = run_case("L10H10P3", "rans", resolution="coarse", t_end=0.24, frames=0.08, out=out)
-    assert run_case("L10H10P3", "rans", resolution="coarse", t_end=0.24, frames=0.08, out=out).version == r.version
+    h5 = out / "L10H10P3-rans.h5"
+    written = h5.stat().st_mtime_ns
+    again = run_case("L10H10P3", "rans", resolution="coarse", t_end=0.24, frames=0.08, out=out)
+    assert h5.stat().st_mtime_ns == written and again.plan == r.plan  # the same run: read back, not rerun
     from plungerjax.paper import face_forces
 
     f = face_forces(r, t=0.24)

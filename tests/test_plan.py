@@ -79,3 +79,22 @@ def test_dt_scale_shortens_the_step_and_is_bounded():
             pj.plan(scene, "rans", resolution="coarse", dt_scale=bad)
     assert "dt_scale" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5"))
     assert "dt_scale" not in str(SimulationDiverged(9, 0.1, "water particles through a wall", 1, "<= 0"))
+
+
+def test_outlet_buffer_crops_the_grid_domain_and_is_bounded():
+    scene = pj.from_name("L10H10P3")
+    base = pj.plan(scene, "rans", resolution="coarse")
+    short = pj.plan(scene, "rans", resolution="coarse", outlet_buffer=0.25)
+    assert short.length < base.length - 0.25 and short.length >= max(scene.gauges.x) + 0.25
+    assert short.outlet == "radiation"
+    with pytest.raises(pj.SceneError, match="outlet_buffer"):
+        pj.plan(scene, "rans", resolution="coarse", outlet_buffer=0.0)
+
+
+def test_u_max_switch_replaces_the_speed_bound():
+    scene = pj.from_name("L10H10P3")
+    base = pj.plan(scene, "rans", resolution="coarse")
+    faster = pj.plan(scene, "rans", resolution="coarse", u_max=2 * base.u_max)
+    assert faster.u_max == 2 * base.u_max and faster.dt < 0.6 * base.dt
+    with pytest.raises(pj.SceneError, match="u_max"):
+        pj.plan(scene, "rans", resolution="coarse", u_max=-1.0)
