@@ -1,0 +1,143 @@
+"""Stability: where each solver's runs complete, and why they stop where they do not.
+
+Map: for each solver and resolution, one sweep per time-step multiple `dt_scale` (x the
+planned dt, the plan switch) of drop height (-3 to +10 cm above the SWL; the plan grows
+the domain to fit) x box density (100 to 3000 kg/m^3), Case II otherwise, through the
+impact and the bottom stop (`--t-end`). Members that break a guard are kept
+(`on_failure="mark"`) with the guard's message, classified into a cause (CAUSES). The
+map is charted per solver and resolution (benchmarks/results/stability-<solver>.png).
+
+Margins: for every Table 1 test, from the coarse Table 1 sweep files that
+`sweep_speed.py --table1` writes (benchmarks/results/table1/): the grid's CFL margin
+0.5 / max CFL over the 2 s run, scaled from the sweep's dt to the test's own planned dt
+(CFL is proportional to dt, so this is the largest multiple of its planned dt the CFL
+guard admits) and, for SPH, the Mach headroom 0.3 / max
+(|v| / c0) (not a dt limit: c0 is the plan's) and the density headroom.
+
+    python benchmarks/stability.py [--quick] [--solvers rans,sph] [--resolutions coarse]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+from _common import RESULTS, write
+
+import plungerjax as pj
+from plungerjax.sweep import read_sweep, sweep
+
+STARTS = (-0.03, 0.03, 0.10)  # [m] drop heights (box bottom above the SWL)
+DENSITIES = (100.0, 1330.0, 3000.0)  # [kg m^-3]
+DT_SCALES = (1.0, 2.0, 3.0)
+CAUSES = {  # guard name (start of the quantity) -> cause
+    "CFL": "CFL", "state": "NaN", "CG iterations": "CG stagnation", "box penetration": "box penetration",
+    "neighbour run": "neighbour overflow", "water particles through a wall": "particle penetration",
+    "water particles inside the box": "particle penetration", "Mach": "Mach", "density deviation": "density",
+    "time step over its force limit": "force limit",
+}
+
+
+def cause(message: str) -> str:
+    """The cause of a guard's message ('... (t = ... s): <quantity> = <value>, limit ...')."""
+    quantity = message.split("): ", 1)[-1]
+    return next((c for k, c in CAUSES.items() if quantity.startswith(k)), quantity.split(" = ")[0])
+
+
+def stability_map(solver: str, resolution: str, dt_scales, starts, densities, t_end: float) -> dict:
+    """One sweep over density per (dt_scale, start): each drop height keeps its own plan
+    (its speed bound sets dt, its height the domain), so dt_scale is the multiple of
+    that scene's planned dt."""
+    scene = pj.from_name("L10H10P3")
+    rows = []
+    for s in dt_scales:
+        for z0 in starts:
+            t0 = time.perf_counter()
+            sw = sweep(scene.replace(box=dataclasses.replace(scene.box, start=z0)), solver, resolution=resolution,
+                       t_end=t_end, on_failure="mark", progress=False, switches={"dt_scale": s},
+                       density=list(densities))
+            wall = time.perf_counter() - t0
+            for i in range(sw.n):
+                why = sw.failed.get(i)
+                rows.append({"dt_scale": s, "start": z0, "density": float(sw.values["density"][i]), "ok": why is None,
+                             "cause": None if why is None else cause(why), "message": why, "dt": sw.result.plan.dt})
+            print(f"{solver} {resolution} dt x {s:g}, start {100 * z0:+.0f} cm: {sw.n - len(sw.failed)}/{sw.n} "
+                  f"complete, dt = {sw.result.plan.dt:.3g} s ({wall:.0f} s)", flush=True)
+    return {"solver": solver, "resolution": resolution, "t_end": t_end, "members": rows}
+
+
+def table1_margins() -> dict:
+    """Per Table 1 test and solver: the margins of the coarse Table 1 sweep (docstring)."""
+    out = {}
+    for path in sorted((RESULTS / "table1").glob("table1-H*-*-sweep.h5")):
+        sw = read_sweep(path)
+        extra = sw.result.diagnostics.extra
+        for i, name in enumerate(sw.labels):
+            rec = {"failed": sw.failed.get(i)}
+            if sw.result.solver == "rans":
+                rec["cfl_max"] = float(np.nanmax(np.asarray(extra["cfl"])[i]))
+                own = pj.plan(pj.from_name(name), "rans", resolution=sw.result.plan.resolution).dt
+                rec["dt_sweep"], rec["dt_own"] = sw.result.plan.dt, own
+                rec["dt_margin_cfl"] = 0.5 / (rec["cfl_max"] * own / sw.result.plan.dt)  # at the test's own dt
+            else:
+                mach = np.nanmax(np.asarray(extra["max_speed"])[i]) / sw.result.plan.c0
+                rec["mach_max"], rec["mach_headroom"] = float(mach), 0.3 / float(mach)
+                rec["density_error_max"] = float(np.nanmax(np.asarray(extra["density_error"])[i]))
+            out.setdefault(sw.result.solver, {})[name] = rec
+    return out
+
+
+def chart(maps: list, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    causes = sorted({r["cause"] for m in maps for r in m["members"] if r["cause"]})
+    colours = {"ok": "#4daf4a", **{c: f"C{k + 1}" for k, c in enumerate(causes)}}
+    scales = sorted({r["dt_scale"] for m in maps for r in m["members"]})
+    fig, axs = plt.subplots(len(maps), len(scales), figsize=(3.2 * len(scales), 2.8 * len(maps)), squeeze=False,
+                            constrained_layout=True)
+    for a, m in enumerate(maps):
+        for b, s in enumerate(scales):
+            ax = axs[a, b]
+            for r in (r for r in m["members"] if r["dt_scale"] == s):
+                key = "ok" if r["ok"] else r["cause"]
+                ax.scatter(100 * r["start"], r["density"], s=160, marker="s", color=colours[key])
+            ax.set_title(f"{m['solver']} {m['resolution']}, dt x {s:g}", fontsize=9)
+            ax.set_xlabel("drop height [cm]")
+            ax.set_ylabel("box density [kg/m$^3$]")
+            ax.set_yscale("log")
+    handles = [plt.Line2D([], [], marker="s", ls="", color=c, label=k) for k, c in colours.items()]
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f"wrote {path}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="two drops, two densities, dt x 1 and 3, 0.3 s")
+    ap.add_argument("--starts", help=f"drop heights [m], comma list (default: {','.join(map(str, STARTS))})")
+    ap.add_argument("--dt-scales", help=f"dt multiples, comma list (default: {','.join(map(str, DT_SCALES))})")
+    ap.add_argument("--solvers", default="rans,sph")
+    ap.add_argument("--resolutions", default="coarse")
+    ap.add_argument("--t-end", type=float, default=0.8, help="simulated time [s] (impact and stop: 0.8)")
+    args = ap.parse_args()
+    starts, densities, scales, t_end = STARTS, DENSITIES, DT_SCALES, args.t_end
+    if args.quick:
+        starts, densities, scales, t_end = (0.0, 0.10), (100.0, 3000.0), (1.0, 3.0), 0.3
+    starts = [float(v) for v in args.starts.split(",")] if args.starts else starts
+    scales = [float(v) for v in args.dt_scales.split(",")] if args.dt_scales else scales
+    maps = [stability_map(s, r, scales, starts, densities, t_end)
+            for s in args.solvers.split(",") for r in args.resolutions.split(",")]
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    chart(maps, RESULTS / "stability.png")
+    write("stability", {"maps": maps, "table1_margins": table1_margins(), "starts": list(starts),
+                        "densities": list(densities), "dt_scales": list(scales)})
+
+
+if __name__ == "__main__":
+    main()

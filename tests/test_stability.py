@@ -1,0 +1,42 @@
+"""Stability (issue 8): the planned time step is inside the stable region with margin, and
+a run pushed outside it stops with a clear error, not a wrong answer. The full map is
+benchmarks/stability.py."""
+
+import numpy as np
+import pytest
+
+import plungerjax as pj
+from plungerjax.errors import SimulationDiverged
+
+MARGIN = 1.15  # the planned dt must stay this factor below the CFL guard's limit
+
+
+@pytest.mark.slow  # 19 tests x 2 s at the coarse grid: 12 min on 2 cores (benchmarks/sweep_speed.py --table1)
+def test_planned_dt_has_margin_for_every_table1_test():
+    """Coarse grid, 2 s: every Table 1 test completes, and its largest CFL number, scaled
+    from the sweep's dt (one per depth, the group's shortest) to the test's own planned
+    dt (the CFL number is proportional to dt), stays below 0.5 / MARGIN. Measured
+    (2026-12-14): worst L5H6P3 1.19 (a bore in 6 cm of water at 0.31 s) and L10H10P3
+    (Case II) 1.30 (the jet from under the box at the stop, 0.36 s)."""
+    from plungerjax.sweep import table1_sweep
+
+    for depth, sw in table1_sweep("rans", resolution="coarse", progress=False).items():
+        assert not sw.failed, (depth, sw.failed)
+        cfl = np.nanmax(np.asarray(sw.result.diagnostics.extra["cfl"]), axis=1)
+        for i, name in enumerate(sw.labels):
+            own = pj.plan(pj.from_name(name), "rans", resolution="coarse").dt
+            margin = 0.5 / (cfl[i] * own / sw.result.plan.dt)
+            print(f"{name}: max CFL {cfl[i]:.3f} at dt {sw.result.plan.dt:.3g} s, margin at its own dt {margin:.2f}")
+            assert margin >= MARGIN, name
+
+
+def test_a_step_far_beyond_the_plan_stops_with_the_cause(tmp_path):
+    """Case II, coarse grid, dt x 4: the impact's outflow breaks the CFL guard; the run
+    stops naming the step, the time and the cause (and the dt hint), and writes no
+    results file."""
+    scene = pj.from_name("L10H10P3")
+    plan = pj.plan(scene, "rans", resolution="coarse", t_end=0.3, dt_scale=4.0)
+    with pytest.raises(SimulationDiverged, match=r"at step \d+ \(t = [0-9.]+ s\): CFL") as e:
+        pj.simulate(scene, "rans", plan=plan, progress=False, out=tmp_path)
+    assert "dt_scale" in str(e.value) and 0.078 < e.value.time < 0.3  # after the impact at 0.078 s
+    assert not list(tmp_path.glob("*.h5"))
