@@ -69,9 +69,10 @@ def main() -> None:
     else:
         cases = json.loads((RESULTS / "sweep_speed.json").read_text())["cases"]
     data = {"cases": cases, "precision": "float32", "resolution": "coarse", "threads": "XLA default (all cores)"}
+    path = RESULTS / "sweep_speed.json"
+    old = json.loads(path.read_text()).get("table1", {}) if path.exists() else {}
+    data["table1"] = {k: v for k, v in old.items() if k in ("rans", "sph")}  # kept unless rerun
     if args.table1:
-        old = json.loads((RESULTS / "sweep_speed.json").read_text()).get("table1", {}) if not args.solvers else {}
-        data["table1"] = old if "rans" in old or "sph" in old else {}
         for name in args.table1_solvers.split(","):
             t0 = time.perf_counter()
             res = table1_sweep(name, resolution="coarse", progress=False, strategy=args.strategy,

@@ -252,8 +252,8 @@ def plan(
     if not 0 < dt_scale <= DT_SCALE_MAX:
         raise SceneError("dt_scale", dt_scale, f"(0, {DT_SCALE_MAX}]: a multiple of the planned time step")
     buffer = switches.pop("outlet_buffer", OUTLET_BUFFER)
-    if not 0.05 <= buffer <= scene.flume.length:
-        raise SceneError("outlet_buffer", buffer, f"[0.05, {scene.flume.length:g}] m beyond the last gauge")
+    if not buffer > 0:
+        raise SceneError("outlet_buffer", buffer, "> 0 m beyond the last gauge")
     length = _domain_length(scene, solver, buffer)
     height = _domain_height(scene, scene.flume.height)
 
