@@ -115,12 +115,12 @@ def physics_switches_table(d) -> list[str]:
     rows = [f"Physics switches, Case II, grid, {d['resolution']}, {d['t_end']} s ({m['cpu_count']} cores, "
             f"{m['date'][:10]}; `benchmarks/physics_switches.py`): time and error against the float64 k-epsilon "
             "run with the default domain:", "",
-            "| variant | cells | run [s] | x reference | compile [s] | gauge RMS / max | box z RMS [mm] |",
+            "| variant | cells | run [s] | x reference | compile [s] | gauge RMS / max | box z RMS [um] |",
             "|---|---|---|---|---|---|---|"]
     for name, r in d["variants"].items():
         rows.append(f"| {name} | {r['cells']} | {r['timing']['median_s']:.1f} | {r['time_over_reference']:.2f} "
                     f"| {r['timing']['compile_s']:.0f} | {100 * r['gauge_rms_over_max']:.2f}% "
-                    f"| {1e3 * r['box_z_rms_m']:.3f} |")
+                    f"| {1e6 * r['box_z_rms_m']:.2f} |")
     return rows
 
 

@@ -288,7 +288,7 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--batch-size", type=int, help="members per vmapped batch (default: what fits 4 GiB)")
     w.add_argument("--strategy", choices=("vmap", "loop"), default="vmap",
                    help="vmap: one batched computation; loop: members in turn through one compiled chunk "
-                        "(1.2x faster on 2 CPU cores)")
+                        "(faster for the grid on a few CPU cores: benchmarks/sweep_speed.py)")
     w.add_argument("--out", default="results", help="output folder (default: results)")
     w.add_argument("--quiet", action="store_true")
     w.set_defaults(func=cmd_sweep)
