@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import time
 
 import numpy as np
@@ -96,7 +97,8 @@ def chart(maps: list, path) -> None:
     import matplotlib.pyplot as plt
 
     causes = sorted({r["cause"] for m in maps for r in m["members"] if r["cause"]})
-    colours = {"ok": "#4daf4a", **{c: f"C{k + 1}" for k, c in enumerate(causes)}}
+    palette = ("tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
+    colours = {"ok": "tab:green", **{c: palette[k % len(palette)] for k, c in enumerate(causes)}}
     scales = sorted({r["dt_scale"] for m in maps for r in m["members"]})
     fig, axs = plt.subplots(len(maps), len(scales), figsize=(3.2 * len(scales), 2.8 * len(maps)), squeeze=False,
                             constrained_layout=True)
@@ -120,12 +122,16 @@ def chart(maps: list, path) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="two drops, two densities, dt x 1 and 3, 0.3 s")
+    ap.add_argument("--chart-only", action="store_true", help="redraw the chart from stability.json")
     ap.add_argument("--starts", help=f"drop heights [m], comma list (default: {','.join(map(str, STARTS))})")
     ap.add_argument("--dt-scales", help=f"dt multiples, comma list (default: {','.join(map(str, DT_SCALES))})")
     ap.add_argument("--solvers", default="rans,sph")
     ap.add_argument("--resolutions", default="coarse")
     ap.add_argument("--t-end", type=float, default=0.8, help="simulated time [s] (impact and stop: 0.8)")
     args = ap.parse_args()
+    if args.chart_only:
+        chart(json.loads((RESULTS / "stability.json").read_text())["maps"], RESULTS / "stability.png")
+        return
     starts, densities, scales, t_end = STARTS, DENSITIES, DT_SCALES, args.t_end
     if args.quick:
         starts, densities, scales, t_end = (0.0, 0.10), (100.0, 3000.0), (1.0, 3.0), 0.3
