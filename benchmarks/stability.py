@@ -140,6 +140,11 @@ def main() -> None:
     maps = [stability_map(s, r, scales, starts, densities, t_end)
             for s in args.solvers.split(",") for r in args.resolutions.split(",")]
     RESULTS.mkdir(parents=True, exist_ok=True)
+    old = RESULTS / "stability.json"
+    if old.exists() and not args.quick:  # keep the maps of the solvers not rerun
+        done = {(m["solver"], m["resolution"]) for m in maps}
+        maps = [m for m in json.loads(old.read_text())["maps"] if (m["solver"], m["resolution"]) not in done] + maps
+        maps.sort(key=lambda m: (m["solver"] != "rans", m["resolution"]))
     chart(maps, RESULTS / "stability.png")
     write("stability", {"maps": maps, "table1_margins": table1_margins(), "starts": list(starts),
                         "densities": list(densities), "dt_scales": list(scales)})

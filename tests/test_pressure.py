@@ -109,3 +109,20 @@ def test_gradients_match_finite_differences():
     fd_s = (loss(f, 1.3 + h) - loss(f, 1.3 - h)) / (2 * h)
     assert float(gf[3, 2]) == pytest.approx(float(fd_f), rel=1e-6)
     assert float(gs) == pytest.approx(float(fd_s), rel=1e-6) and abs(float(gs)) > 0
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
+def test_warm_started_solves_of_a_zero_rhs_stay_finite(dtype):
+    """The box-velocity response of a box that has left the water: f = 0 for many steps,
+    each solve warm-started from the last. The warm start decays by the tolerance each
+    step until |r|^2 underflows; CG then divided 0 by 0 (a light box went NaN 12 steps
+    after bouncing out, float64; sooner in float32). Now it stops at zero."""
+    jax.config.update("jax_enable_x64", True)
+    a, liq = free_surface_stencil(48, 32, 0.01, 0.005, 0.1, dtype)
+    tol = 1e-10 if dtype == jnp.float64 else 1e-6
+    x = jax.random.normal(jax.random.PRNGKey(0), a.shape, dtype) * liq
+    f = jnp.zeros(a.shape, dtype)
+    for _ in range(60):
+        x, _ = solve(a, f, x0=x, tol=tol, maxiter=200)
+        assert bool(jnp.all(jnp.isfinite(x)))
+    assert float(jnp.max(jnp.abs(x))) < 1e3 * float(jnp.sqrt(jnp.finfo(dtype).tiny))  # decayed to the underflow floor

@@ -187,17 +187,20 @@ def pcg(matvec, b, precond, x0, tol, maxiter):
     state = (x0, r, z, z, dot(r, z), jnp.asarray(0))
 
     def cond(s):
-        return (jnp.sqrt(dot(s[1], s[1])) > tol * bnorm) & (s[5] < maxiter)
+        return (jnp.sqrt(dot(s[1], s[1])) > tol * bnorm) & (s[5] < maxiter) & (s[4] != 0)
 
     def body(s):
         x, r, z, q, rz, k = s
         aq = matvec(q)
-        alpha = rz / dot(q, aq)
+        qaq = dot(q, aq)
+        # breakdown-safe: a residual that underflows (|r|^2 below the smallest normal
+        # float, e.g. a warm start decaying for many steps of f = 0) gives 0/0 here
+        alpha = jnp.where(qaq > 0, rz / jnp.where(qaq > 0, qaq, 1.0), 0.0)
         x = x + alpha * q
         r = r - alpha * aq
         z = precond(r)
         rz_new = dot(r, z)
-        q = z + (rz_new / rz) * q
+        q = z + jnp.where(rz != 0, rz_new / jnp.where(rz != 0, rz, 1.0), 0.0) * q
         return (x, r, z, q, rz_new, k + 1)
 
     x, r, _, _, _, k = lax.while_loop(cond, body, state)
