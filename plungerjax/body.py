@@ -9,12 +9,23 @@ with $F_z$ the vertical fluid force, $F_f$ the wall friction and $R$ the bottom 
 
 Implicit coupling (DESIGN.md, choice 2). The solvers supply the fluid force as an affine
 function of the *new* box velocity, $F(W') = F_0 + F_1 W'$ (e.g. from p = p0 + W' p1),
-so the added mass sits in $F_1$ and cannot destabilise the step. The step is
+so the added mass sits in $F_1$ and cannot destabilise the step. The step is staggered
+(leapfrog, symplectic Euler): W is the box's mean velocity over the last step,
+$W^{n+1/2} = (Z^{n+1} - Z^n)/\Delta t$, and
 
-$$ M (W' - W)/\Delta t = -M g + F_z(W') - F_f(W') + R(Z', W'), \quad Z' = Z + \Delta t (W + W')/2 $$
+$$ M (W' - W)/\Delta t = -M g + F_z(W') - F_f(W') + R(Z', W'), \qquad Z' = Z + \Delta t\, W' $$
 
-solved for W' by a few scalar Newton steps (nonlinear through friction and contact).
-Free fall is then exact: Z = Z_0 - g t^2 / 2 at every step.
+solved for W' by a few scalar Newton steps (nonlinear through friction and contact). The
+first step from rest is a half kick ($\Delta t/2$ in the velocity update: `BodyState.kick`),
+so free fall is exact: Z = Z_0 - g t^2 / 2 at every step, W = -g (t - dt/2).
+
+Why not the trapezoidal rule, Z' = Z + dt (W + W')/2 (second order in W too): it is
+A-stable but not L-stable. At impact the water takes the box's mean velocity over the
+step, so the momentum balance M (W' - W) = -M_a (W + W')/2 gives
+W' = W (M - M_a/2) / (M + M_a/2): a box lighter than half its added mass *reverses*
+(rho_b = 100 kg/m^3, M_a ~ 8 M: W' = -0.6 W, the box bounced off the water). With the
+staggered step the fluid's boundary velocity is W' itself and M (W' - W) = -M_a W' gives
+the inelastic W' = M W / (M + M_a) for any mass ratio.
 
 Friction. The box is pressed onto the end wall by the normal force N; the friction is
 $F_f = \mu N s(W')$ with the smooth sign $s(W) = \tanh(W / w_\epsilon)$, so it always opposes
@@ -62,16 +73,19 @@ NO_STOP = -1.0  # t_stop before the box has stopped
 
 
 class BodyState(eqx.Module):
-    """z: box bottom above the flume bottom [m]; w: vertical velocity [m s^-1];
+    """z: box bottom above the flume bottom [m]; w: vertical velocity [m s^-1], the mean
+    over the last step, (z_n - z_{n-1}) / dt (module docstring);
     held: 1.0 once the gap under the box fell below stop_length, else 0.0;
     t_stop: the time that first happened [s] (NO_STOP = -1 before);
-    z_min: the lowest gap reached so far [m] (the stop's clamp)."""
+    z_min: the lowest gap reached so far [m] (the stop's clamp);
+    kick: the fraction of dt the next velocity update spans (0.5 from rest, then 1)."""
 
     z: jax.Array
     w: jax.Array
     held: jax.Array
     t_stop: jax.Array
     z_min: jax.Array
+    kick: jax.Array
 
 
 class FluidForce(eqx.Module):
@@ -163,7 +177,8 @@ def stop_factor(z_min, stop_length):
 
 
 def _balance(w_new, state: BodyState, force: FluidForce, mu, mass, model: BodyModel, dt):
-    """Residual of the implicit body equation (without the stop) and the forces in it."""
+    """Residual of the implicit body equation (without the stop) and the forces in it;
+    dt: the span of this velocity update (kick x the step)."""
     fz = force.fz0 + force.fz1 * w_new
     normal = normal_force(force.fx0 + force.fx1 * w_new, force.fx_hydro, mass * G, model.friction_model)
     friction = mu * normal * smooth_sign(w_new)  # F_f = mu N s(W)
@@ -177,7 +192,8 @@ def box_mass(params, model: BodyModel):
 
 
 def solve_velocity(state: BodyState, force: FluidForce, params, model: BodyModel, dt):
-    """W' from the implicit body equation by Newton steps; returns (W', forces)."""
+    """W' from the implicit body equation by Newton steps; returns (W', forces).
+    dt: the span of this velocity update (kick x the step)."""
     mass = box_mass(params, model)
     mu = params.friction
 
@@ -195,21 +211,24 @@ def solve_velocity(state: BodyState, force: FluidForce, params, model: BodyModel
 
 def body_step(state: BodyState, force: FluidForce, params, model: BodyModel, dt, t_new):
     """Advance the box one step to time t_new; returns (new state, forces)."""
-    w_free, forces = solve_velocity(state, force, params, model, dt)
+    dt_kick = state.kick * dt  # half a step from rest (module docstring)
+    w_free, forces = solve_velocity(state, force, params, model, dt_kick)
     s = stop_factor(jnp.minimum(state.z_min, state.z + dt * state.w), model.stop_length)
     w_new = s * w_free  # the smooth stop (module docstring)
     mass = box_mass(params, model)
     fluid = force.fz0 + force.fz1 * w_new
-    forces = BodyForces(fluid=fluid, friction=forces.friction, contact=mass * (w_new - w_free) / dt,
+    forces = BodyForces(fluid=fluid, friction=forces.friction, contact=mass * (w_new - w_free) / dt_kick,
                         normal=forces.normal)
-    z_new = state.z + 0.5 * dt * (state.w + w_new)  # trapezoidal: free fall is exact
+    z_new = state.z + dt * w_new  # staggered: w_new is the mean velocity over the step
     stopped_now = (z_new < model.stop_length) & (state.held < 0.5)
     held = jnp.where(z_new < model.stop_length, jnp.ones_like(state.held), state.held)
     t_stop = jnp.where(stopped_now, jnp.asarray(t_new, state.t_stop.dtype), state.t_stop)
-    return BodyState(z=z_new, w=w_new, held=held, t_stop=t_stop, z_min=jnp.minimum(state.z_min, z_new)), forces
+    return BodyState(z=z_new, w=w_new, held=held, t_stop=t_stop, z_min=jnp.minimum(state.z_min, z_new),
+                     kick=jnp.ones_like(state.kick)), forces
 
 
 def body_init(z0, dtype=jnp.float32) -> BodyState:
+    """The box at rest at z0, released at t = 0."""
     z0 = jnp.asarray(z0, dtype)
     return BodyState(z=z0, w=jnp.zeros_like(z0), held=jnp.zeros_like(z0), t_stop=jnp.full_like(z0, NO_STOP),
-                     z_min=z0)
+                     z_min=z0, kick=jnp.full_like(z0, 0.5))

@@ -37,7 +37,7 @@ def test_free_fall_in_air_is_exact():
     _, (z, w, *_) = trajectory(z0, no_fluid, n, dt)
     t = dt * np.arange(1, n + 1)
     assert np.max(np.abs(np.asarray(z) - (z0 - 0.5 * G * t**2))) < 1e-10
-    assert np.max(np.abs(np.asarray(w) + G * t)) < 1e-10
+    assert np.max(np.abs(np.asarray(w) + G * (t - 0.5 * dt))) < 1e-10  # the mean over each step
 
 
 def test_free_fall_matches_the_reference_contact_time(shared_data):
@@ -61,12 +61,33 @@ def test_implicit_added_mass_is_stable_and_exact():
     m_a = 100 * m
 
     def added_mass(s):
-        return FluidForce(fz0=m_a * s.w / dt, fz1=jnp.asarray(-m_a / dt), fx0=jnp.asarray(0.0),
+        span = s.kick * dt  # the first update is a half step
+        return FluidForce(fz0=m_a * s.w / span, fz1=-m_a / span, fx0=jnp.asarray(0.0),
                           fx1=jnp.asarray(0.0), fx_hydro=jnp.asarray(0.0))
 
     _, (z, w, *_) = trajectory(0.3, added_mass, 400, dt)
     t = dt * np.arange(1, 401)
-    assert np.allclose(np.asarray(w), -G * m / (m + m_a) * t, rtol=1e-10, atol=1e-13)
+    a = G * m / (m + m_a)
+    assert np.allclose(np.asarray(w), -a * (t - 0.5 * dt), rtol=1e-10, atol=1e-13)
+    assert np.allclose(np.asarray(z), 0.3 - 0.5 * a * t**2, rtol=1e-10, atol=1e-13)
+
+
+@pytest.mark.parametrize("ratio", [0.01, 0.13, 1.0, 10.0])
+def test_impact_on_an_added_mass_is_inelastic(ratio):
+    """A box moving at W hits water whose reaction is the pressure impulse of the velocity
+    it imposes: F(W') = -m_a W'/dt (water at rest, no gravity in the balance: a unit
+    check of the coupling). Momentum is shared, M W = (M + m_a) W', for every mass ratio
+    M/m_a, the light box included (the trapezoidal step gave W' = W (M - m_a/2)/(M + m_a/2):
+    a reversal, a bounce, for M < m_a/2)."""
+    dt, m = 5e-4, float(box_mass(PARAMS, MODEL))
+    m_a, w0 = m / ratio, -0.77
+    s = body_init(0.3, jnp.float64)
+    s = eqx.tree_at(lambda b: (b.w, b.kick), s, (jnp.asarray(w0), jnp.asarray(1.0)))
+    force = FluidForce(fz0=jnp.asarray(m * G), fz1=jnp.asarray(-m_a / dt), fx0=jnp.asarray(0.0),
+                       fx1=jnp.asarray(0.0), fx_hydro=jnp.asarray(0.0))  # fz0 balances the weight
+    s1, _ = body_step(s, force, PARAMS, MODEL, dt, dt)
+    assert float(s1.w) == pytest.approx(m * w0 / (m + m_a), rel=1e-12)
+    assert float(s1.w) < 0  # never reverses
 
 
 def test_friction_opposes_motion_and_never_adds_energy():

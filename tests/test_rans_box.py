@@ -67,10 +67,10 @@ def test_impact_exchanges_momentum_with_the_added_mass():
     2 ms later the box moves at M W_c / (M + M_a) (momentum shared with the water it set
     moving, M_a from the pressure impulse at contact) plus the 2 ms of net weight.
     With the force read in the rows the bottom left (the step's start) the impulse was
-    lost: 0.63 m/s, +37%. Bound 10%: the trapezoidal coupling spreads the impulse over
-    the steps of first contact, and what is shared depends on where in a step the contact
-    falls: 0.450 at dt = 2.56e-4 s, 0.490 at 2.5e-4 s, 0.500 at 5e-4 s (paper grid), 0.478
-    at the coarse grid (the issue notes: a backward-Euler coupling at contact is the fix)."""
+    lost: 0.63 m/s, +37%. Bound 10%: what is shared depends on where in a step the
+    contact falls. With the trapezoidal coupling: 0.450 at dt = 2.56e-4 s, 0.490 at
+    2.5e-4 s, 0.500 at 5e-4 s (paper grid), 0.478 at the coarse grid; with the staggered
+    (inelastic) body step: 0.486 against 0.459 (+6%) at dt = 2.5e-4 s."""
     t_c = np.sqrt(2 * 0.03 / G)
     W_c, M = G * t_c, 1330 * 0.1 * 0.1
     scene = pj.from_name("L10H10P3")
@@ -89,15 +89,15 @@ def test_impact_exchanges_momentum_with_the_added_mass():
 T_FLOAT = 2.5  # [s] heave periods ~0.5 s: several, and the radiated waves gone
 
 
-@pytest.mark.slow
-@pytest.mark.slow  # 80 s of CI to confirm a known defect; `pytest -m slow` runs it
-@pytest.mark.xfail(strict=True, reason="known defect (issue notes): rho_b = 500 rests at a draft of "
-                   "0.0601 m, not 0.050 (+20%); rho_b = 100 goes NaN at t = 0.1 s")
+@pytest.mark.slow  # 95 s for both: beyond CI's budget; `pytest -m slow` runs it
 @pytest.mark.parametrize("density", [500.0, 100.0])
 def test_a_floating_box_settles_at_the_archimedes_draft(density):
     """A light box (no friction) dropped from 3 cm above the water heaves, radiates its
     energy away and floats at the draft rho_b / rho_w x H: the mean over the last 0.5 s
-    within 2% (rho_b = 100: the added-mass stress test, M_a ~ 10 M)."""
+    within 2% (rho_b = 100: the added-mass stress test, M_a ~ 10 M). Measured: 0.05000
+    and 0.01000 m. Before the staggered body step and the sliver merging: 500 rested at
+    0.0601 m (the emptied sliver under the box read p = 0), 100 bounced off the water
+    (trapezoidal coupling) and later broke the CFL guard."""
     scene = pj.from_name("L10H10P3")
     plan = pj.plan(scene, "rans", resolution="coarse", precision="float64", t_end=T_FLOAT, friction_model="none")
     solver = get_solver("rans", scene, plan)
@@ -160,3 +160,30 @@ def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
     print(f"\nd misfit / d mu: reverse mode {ad:.6g}, central difference {fd:.6g}")
     assert abs(ad) > 0.1 * float(misfit(p0.friction))  # nonzero: a real sensitivity
     assert abs(ad / fd - 1) < 0.01
+
+
+def test_sliver_merging_is_conservative_continuous_and_fills_the_sliver():
+    """A sliver under the box (0 < V < V_MERGE) mixes its water with the cell below:
+    total water exact, no change at V = V_MERGE (continuous in the box position), and a
+    nearly closed sliver that had turned to air takes the water fraction of the pair."""
+    from plungerjax.rans.vof import V_MERGE, merge_slivers
+
+    rng = np.random.default_rng(3)
+    V = np.ones((6, 5))
+    V[:, 3] = [0.0005, 0.01, 0.05, V_MERGE, 0.5, 1e-12]  # the row the box bottom crosses
+    V[:, 4] = 0.0  # inside the box
+    F = rng.uniform(0, 1, V.shape) * V
+    F[:, 3] = 0.0  # the slivers emptied (the failure this guards against)
+    out = np.asarray(merge_slivers(jnp.asarray(F), jnp.asarray(V)))
+    assert abs(out.sum() - F.sum()) < 1e-14
+    assert np.all(out >= -1e-15) and np.all(out <= V + 1e-15)
+    np.testing.assert_array_equal(out[:, :3 - 1], F[:, :3 - 1])  # rows below the pair untouched
+    np.testing.assert_array_equal(out[3:, 2:4], F[3:, 2:4])  # V >= V_MERGE and solid: untouched
+    joint = (F[0, 2] + F[0, 3]) / (V[0, 2] + V[0, 3])
+    assert out[0, 3] / V[0, 3] == pytest.approx(joint, rel=2e-2)  # nearly closed: fully mixed
+    assert out[0, 2] / V[0, 2] == pytest.approx(joint, rel=2e-2)
+    eps = 1e-7  # continuity at the threshold
+    Ve = V.copy()
+    Ve[3, 3] = V_MERGE - eps
+    out_e = np.asarray(merge_slivers(jnp.asarray(F), jnp.asarray(Ve)))
+    assert np.max(np.abs(out_e - out)) < 1e-9

@@ -8,7 +8,7 @@ Order of one step (each piece a named scope, so profiles show it):
 3. `pressure`: -div(A grad phi) = -div(A u*) - dV/dt in the water (p = rho phi / dt = 0
    at the interface, ghost fluid), multigrid-preconditioned CG warm-started, pressure.py
    and freesurface.py. With the box, implicit coupling (DESIGN.md choice 2): the box's
-   mean velocity over the step, (W + W')/2, sets dV/dt, so phi = phi0 + W' phi1 (two
+   mean velocity over the step, W' (staggered, body.py), sets dV/dt, so phi = phi0 + W' phi1 (two
    solves), the force on the box is affine in W', and body.py solves for W'; a third,
    warm-started solve then uses the exact open-volume change of the step (box.py), so
    the water volume is conserved exactly even when the box bottom crosses a face.
@@ -40,7 +40,7 @@ from .initial import solitary_velocity
 from .momentum import advection
 from .pressure import solve
 from .turbulence import Coefficients
-from .vof import advect, fractions_below
+from .vof import advect, fractions_below, merge_slivers, smoothstep
 
 
 class RansState(eqx.Module):
@@ -216,16 +216,16 @@ class RansSolver:
         start_geometry: (V, Ax, Az) of the box at the start of the step."""
         dt, box = self.plan.dt, self.box_at(params)
         Z, W = s.body.z, s.body.w
-        Z_pred = Z + dt * W - 0.5 * G * dt * dt  # where the source goes (refined below)
+        Z_pred = Z + dt * (W - s.body.kick * G * dt)  # where the source goes (refined below)
         V, Ax0, Az0 = start_geometry
         geometry = self.closing_faces(s.F, V, box.open_volume(Z_pred), Ax0, Az0)
         _, Ax, Az = geometry
         u, w = self.walls(u, w, Ax, Az, W)
         water = self.pressure_cells(s.F, geometry)
         a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=water)
-        rate = box.volume_rate(Z, Z_pred)  # dV/dZ; the source is -dV/dt = -rate (W + W')/2
-        r0 = self.rhs(u, w, water, geometry) - water * rate * 0.5 * W  # A phi = -div(A u*) + source
-        r1 = -water * rate * 0.5
+        rate = box.volume_rate(Z, Z_pred)  # dV/dZ; the source is -dV/dt = -rate W' (Z' = Z + dt W')
+        r0 = self.rhs(u, w, water, geometry)  # A phi = -div(A u*) + source
+        r1 = -water * rate
         phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200)
         phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200)
         to_p = RHO_WATER / dt
@@ -239,7 +239,7 @@ class RansSolver:
         source = -(V_new - V) / dt
         geometry = self.closing_faces(s.F, V, V_new, Ax0, Az0)
         phi_guess = phi0 + body.w * phi1
-        u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=0.5 * (W + body.w))
+        u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=body.w)
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
         its = (i0.iterations + i1.iterations).astype(jnp.int32) + i2
         return u, w, phi, phi1, its, body, forces, geometry
@@ -281,9 +281,17 @@ class RansSolver:
                 V_new = box.open_volume(body.z)
         with jax.named_scope("vof"):
             F, clipped, out = _advect(s.F, u, w, s.parity, dt, dx, dz, geometry, V_new)
+            if self.box is not None:
+                F = merge_slivers(F, V_new, self.submerged_beside(F, box))
         return RansState(t=s.t + dt, u=u, w=w, F=F, phi=phi, parity=1 - s.parity, cg_iterations=its,
                          clipped=s.clipped + clipped * dx * dz, outflow=s.outflow + out * dx * dz, k=k, eps=eps,
                          body=body, forces=forces, phi1=phi1)
+
+    def submerged_beside(self, F, box: BoxGrid):
+        """Per row, how far the water cell beside the box front is full: 0 at F <= 1/2,
+        1 at F = 1, C^1 between (the weight of `vof.merge_slivers`)."""
+        beside = jnp.take(F, box.front, axis=0)  # the front column is open: F is relative there
+        return smoothstep(2.0 * beside - 1.0)[None, :]
 
     def stresses(self, s: RansState):
         """(k, eps) advanced one step and the face forces div(sigma) of the viscous and

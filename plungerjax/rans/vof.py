@@ -117,9 +117,11 @@ def sweep(F, V, c_mask, vel, A, dt, h, dx, dz, axis):
     """One Weymouth-Yue sweep along `axis` (0: x, 1: z) with face velocities `vel`.
 
     F is the water volume fraction of the whole cell, V the open (not box) fraction, A
-    the open fraction of each face (all shaped like vel along `axis`). The water fluxed
-    through a face is A times the water in the donor's slab, reconstructed (PLIC) from the
-    donor's relative fraction F / V. Water enters through the last face (an open outlet,
+    the open fraction of each face (all shaped like vel along `axis`). The fluid leaving
+    through a face, A |u| dt / h cell volumes, is the slab of that thickness relative to
+    the donor's open part (A |u| dt / (h V)), and the water it carries is V times the water
+    of that slab in the PLIC reconstruction of the relative fraction F / V: a cut cell never
+    gives more water than it holds (full cells: the plain geometric flux). Water enters through the last face (an open outlet,
     where vel < 0 there) with the fraction of the last cell (zero-gradient ghost).
     Returns (F*, the volume fluxed out through the last face per row, in cell volumes).
     """
@@ -128,10 +130,15 @@ def sweep(F, V, c_mask, vel, A, dt, h, dx, dz, axis):
         return out.T, last
     m1, m2, alpha, fx, _ = _plic(_relative(F, V), dx, dz)
     cfl = vel * dt / h  # (n+1, nz), signed fraction of a cell per step
-    c_right = jnp.clip(cfl[1:], 0.0, 1.0)  # outflow through the right face of cell i
-    c_left = jnp.clip(-cfl[:-1], 0.0, 1.0)  # outflow through the left face of cell i
-    out_right = A[1:] * _water_in_slab(m1, m2, alpha, fx, 1 - c_right, 1.0)
-    out_left = A[:-1] * _water_in_slab(m1, m2, alpha, fx, 0.0, c_left)
+    # the fluid leaving through a face, A |cfl| (cell volumes), as a slab of the donor's
+    # open part: thickness A |cfl| / V of it, carrying V x (its water) -- so a cut cell
+    # never gives more water than it holds (A |cfl| x its fraction would, where A > V:
+    # the cell on the box top, open above it, was overdrawn through its top face)
+    Vd = jnp.maximum(V, V_MIN)
+    c_right = jnp.clip(A[1:] * cfl[1:] / Vd, 0.0, 1.0)  # outflow through the right face of cell i
+    c_left = jnp.clip(-A[:-1] * cfl[:-1] / Vd, 0.0, 1.0)  # outflow through the left face of cell i
+    out_right = V * _water_in_slab(m1, m2, alpha, fx, 1 - c_right, 1.0)
+    out_left = V * _water_in_slab(m1, m2, alpha, fx, 0.0, c_left)
     # flux through each face, positive to +x, in cell-volume units
     flux = jnp.zeros_like(vel)
     flux = flux.at[1:].add(out_right).at[:-1].add(-out_left)
@@ -171,6 +178,44 @@ def advect(F, u, w, dt, dx, dz, x_first: bool, V=None, V_new=None, Ax=None, Az=N
     F1 = F1 - c_mask * open_divergence(u, w, Ax, Az, dt, dx, dz)
     F2 = jnp.clip(F1, 0.0, V_new)
     return F2, jnp.sum(F2 - F1), jnp.sum(out)
+
+
+V_MERGE = 0.1  # open fraction below which a cell under the box mixes its water with the cell below
+
+
+def smoothstep(x):
+    """3x^2 - 2x^3 on [0, 1] (clipped): a C^1 switch."""
+    x = jnp.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def merge_slivers(F, V, submerged=1.0, v_merge: float = V_MERGE):
+    """Mix the water of a sliver cell (open fraction 0 < V < v_merge: the row the box
+    bottom is about to leave) with the open cell below it, conservatively.
+
+    A sliver's few-percent volume cannot be advected reliably: fluxes through its faces
+    empty it within a step, it turns to "air" (F ~ 0) under the box, the pressure there
+    is then the free-surface value 0 and the box loses the buoyancy of that row (a box
+    of 500 kg/m^3 floated 20% deep, one of 100 kg/m^3 hovered on the sliver until the
+    velocities at its faces, no longer held by a pressure unknown, broke the CFL guard).
+    Cell merging (as in cut-cell methods) treats the two as one: both take their joint
+    water fraction r = (F_s + F_b)/(V_s + V_b). The blend weight b rises smoothly from 0
+    at V = v_merge to 1 at V = 0 (C^1, so the gauges stay differentiable in the box
+    position); the water moved into the sliver is taken from the cell below, so the
+    total is exact. F is the water fraction of the whole cell (not of its open part).
+
+    submerged: a weight in [0, 1] (broadcast to F) that multiplies b: 1 where the sliver's
+    row is under water beside the box. A sliver above the water outside is the air gap
+    of a box reaching the water, truly air: mixing water into it made the fluxes of the
+    next steps overdraw the cells (clipping gained 1e-4 of the volume in Case II).
+    """
+    V_b = jnp.pad(V[:, :-1], ((0, 0), (1, 0)))  # the cell below (none under row 0)
+    F_b = jnp.pad(F[:, :-1], ((0, 0), (1, 0)))
+    sliver = (V > V_MIN) & (V < v_merge) & (V_b >= v_merge)
+    b = jnp.where(sliver, smoothstep(1.0 - V / v_merge) * submerged, 0.0)
+    r = (F + F_b) / jnp.where(sliver, V + V_b, 1.0)
+    moved = b * (r * V - F)  # water into the sliver, from the cell below
+    return F + moved - jnp.pad(moved[:, 1:], ((0, 0), (0, 1)))
 
 
 def fractions_below(surface, x_edges, z_edges, n_sub: int = 16):

@@ -243,7 +243,8 @@ class SphSolver:
             below = z < self.plan.stop_length
             body = BodyState(z=z.astype(b.z.dtype), w=w.astype(b.w.dtype),
                              held=jnp.where(below, jnp.ones_like(b.held), b.held),
-                             t_stop=jnp.where(below & (b.held < 0.5), t_new, b.t_stop), z_min=jnp.minimum(b.z_min, z))
+                             t_stop=jnp.where(below & (b.held < 0.5), t_new, b.t_stop), z_min=jnp.minimum(b.z_min, z),
+                             kick=jnp.ones_like(b.kick))
             zero = jnp.zeros_like(force.fz0)
             return body, jnp.stack([force.fz0, zero, zero, zero]).astype(s.forces.dtype)
         body, f = body_step(s.body, force, params, self.model, self.plan.dt, t_new)
