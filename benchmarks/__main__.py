@@ -30,6 +30,8 @@ SUITE = {
                     ["--t-end", "0.05", "--repeats", "1"]),
     "stability": ("stability.py", [], ["--quick"]),  # after sweep_speed: reads its Table 1 files
     "physics_switches": ("physics_switches.py", ["--resolution", "paper"], ["--t-end", "0.3"]),
+    "roofline": ("roofline.py", [], ["--quick", "--repeats", "3"]),
+    "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1"]),
 }
 
 

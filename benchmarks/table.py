@@ -158,6 +158,78 @@ def stability_table(d) -> list[str]:
     return rows
 
 
+def roofline_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Roofline ({d['cores']} cores, {m['date'][:10]}; `benchmarks/roofline.py`): the machine's triad "
+            "bandwidth and matmul rate, and our kernels at the "
+            f"{d['resolution']} preset (FLOP and bytes: XLA's cost analysis of the compiled kernel):", "",
+            "| precision | triad [GB/s] (in cache) | matmul [GFLOP/s] | kernel | time [ms] | GFLOP/s "
+            "| GB/s (XLA bytes) | FLOP/byte | % of peak FLOP/s | % of DRAM roofline bound |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for prec, peaks in d["machine_peaks"].items():
+        cache = peaks.get("triad_in_cache", {}).get("GB_per_s", float("nan"))
+        for name, per in d["kernels"].items():
+            k = per[prec]
+            rows.append(f"| {prec} | {peaks['triad']['GB_per_s']:.1f} ({cache:.1f}) "
+                        f"| {peaks['matmul']['GFLOP_per_s']:.1f} | {name} "
+                        f"| {1e3 * k['median_s']:.2f} | {k['GFLOP_per_s']:.2f} | {k['GB_per_s']:.1f} "
+                        f"| {k['intensity_flop_per_byte']:.2f} | {100 * k['fraction_of_peak_flops']:.1f} "
+                        f"| {100 * k['fraction_of_roofline']:.0f} |")
+    return rows
+
+
+def cost_growth_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Cost growth, Case II ({m['cpu_count']} cores, {m['date'][:10]}; `benchmarks/cost_growth.py`):", "",
+            "| what | sizes | time per step | memory (XLA) | exponents (time, memory) |", "|---|---|---|---|---|"]
+    for name, r in d["size"].items():
+        pts = r["points"]
+        rows.append(f"| {SOLVER_NAMES.get(name, name)}, float32, {pts[0]['unit']} | "
+                    + ", ".join(str(p["size"]) for p in pts) + " | "
+                    + ", ".join(f"{1e3 * p['s_per_step']:.2f} ms" for p in pts) + " | "
+                    + ", ".join(f"{p['memory']['total'] / 2**20:.1f} MiB" for p in pts)
+                    + f" | N^{r['time_exponent']:.2f}, N^{r['memory_exponent']:.2f} |")
+    g = d["gradient"]
+    rows.append("| grid gradient d/d(mu), coarse, float64, steps | " + ", ".join(str(p["steps"]) for p in g["points"])
+                + " | " + ", ".join(f"{p['gradient']['median_s']:.2f} s ({p['gradient_over_forward']:.1f}x fwd)"
+                                    for p in g["points"])
+                + " | " + ", ".join(f"{p['gradient']['memory']['total'] / 2**20:.1f} MiB" for p in g["points"])
+                + f" | n^{g['time_exponent']:.2f}, n^{g['memory_exponent']:.2f} |")
+    for name, b in d["batch"].items():
+        pts = b["points"]
+        rows.append(f"| {SOLVER_NAMES.get(name, name)} vmap batch, coarse, float32 | "
+                    + ", ".join(str(p["batch"]) for p in pts) + " | "
+                    + ", ".join(f"{p['s_per_member']:.3f} s/member" for p in pts) + " | "
+                    + ", ".join(f"{p['bytes_per_member'] / 2**20:.1f} MiB/member" for p in pts)
+                    + f" | per member, largest / single: {b['per_member_ratio_largest_over_single']:.2f} |")
+    return rows
+
+
+WP_LABELS = {"dam_break": "(a) dam break, front RMS error", "solitary": "(b) solitary A/h = 0.3, celerity error",
+             "case_ii": "(c) Case II, gauge RMS / max eta", "still": "(d) still water, speed / sqrt(gh)"}
+
+
+def work_precision_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Work-precision ({m['cpu_count']} cores, {m['date'][:10]}; `benchmarks/work_precision.py`, chart "
+            "`benchmarks/results/work_precision.png`): per line, error and wall seconds per simulated second at each "
+            "spacing (x the paper's; x1 is the paper's setting):", "",
+            "| problem | solver, variant, precision | spacing x paper: error (wall s / simulated s) |", "|---|---|---|"]
+    for name, lines in d["problems"].items():
+        for key, pts in sorted(lines.items()):
+            pts = sorted(pts, key=lambda p: -p["factor"])
+            rows.append(f"| {WP_LABELS.get(name, name)} | {key} | "
+                        + "; ".join(f"x{p['factor']:g}: {p['error']:.3g} ({p['wall_per_sim_s']:.3g})" for p in pts)
+                        + " |")
+    for level, best in d.get("cheapest_case_ii", {}).items():
+        if best:
+            rows += ["", f"Cheapest for {level} Case II gauge error: {best['line']} at x{best['factor']:g} of the paper "
+                         f"spacing ({best['wall_per_sim_s']:.3g} wall s per simulated s, error {best['error']:.3g})."]
+        else:
+            rows += ["", f"Cheapest for {level} Case II gauge error: none of the runs reached it."]
+    return rows
+
+
 def tables() -> str:
     out = []
     sph_validation = lambda d: validation_table(  # noqa: E731
@@ -166,7 +238,8 @@ def tables() -> str:
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
                      ("sweep_speed", sweep_table), ("stability", stability_table),
-                     ("physics_switches", physics_switches_table)):
+                     ("physics_switches", physics_switches_table), ("roofline", roofline_table),
+                     ("cost_growth", cost_growth_table), ("work_precision", work_precision_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]

@@ -141,10 +141,10 @@ def crest_track(solver, plan, snaps, depth):
 
 
 # -- the cases --------------------------------------------------------------------------
-def still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0.1037) -> dict:
+def still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0.1037, **switches) -> dict:
     """Still water (surface inside a cell): max |u|, max |eta| after t_end, and the
     hydrostatic pressure's largest relative error in the column below 0.9 h."""
-    solver, plan, params = setup(tank(0.5, depth), t_end, resolution, precision)
+    solver, plan, params = setup(tank(0.5, depth), t_end, resolution, precision, **switches)
     plan = plan.replace(snapshot_outputs=(plan.n_outputs,))
     state, obs, snaps = run(solver, params, plan, progress=False)
     p = np.asarray(snaps[plan.n_outputs]["p"])[:, : int(0.9 * depth / plan.dz)]
@@ -208,12 +208,12 @@ def dam_break_scene(n2, a=0.1) -> Scene:
     return tank(0.6, 0.0, height=0.4, gauges=(0.55,), column=Column(a, n2 * a))
 
 
-def dam_break(n2, data_dir, resolution="coarse", a=0.1) -> dict:
+def dam_break(n2, data_dir, resolution="coarse", a=0.1, precision="float64", **switches) -> dict:
     """Grid solver on Martin & Moyce (1952) (`score_dam_break`); also the share of water
     connected to the main body and the volume change."""
     n = np.sqrt(n2)
     t_end = 3.4 / n / np.sqrt(G / a)
-    solver, plan, params = setup(dam_break_scene(n2, a), t_end, resolution, chunk_outputs=100)
+    solver, plan, params = setup(dam_break_scene(n2, a), t_end, resolution, precision, chunk_outputs=100, **switches)
     plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
     state, obs, snaps = run(solver, params, plan, progress=False)
     times = np.array(sorted(snaps)) * plan.output_dt
@@ -225,10 +225,14 @@ def dam_break(n2, data_dir, resolution="coarse", a=0.1) -> dict:
             "connected_fraction": connected_volume_fraction(F[-1]), "volume_change": float(vol[-1] / vol[0] - 1)}
 
 
+def solitary_scene(eps, flume, gauges, depth=0.1, crest=0.7) -> Scene:
+    return tank(flume, depth, height=0.3, gauges=gauges, solitary=Solitary(eps * depth, crest), name="solitary")
+
+
 def solitary_run(eps, flume, gauges, t_end, resolution="coarse", precision="float64", depth=0.1, crest=0.7,
-                 every=2):
-    scene = tank(flume, depth, height=0.3, gauges=gauges, solitary=Solitary(eps * depth, crest), name="solitary")
-    solver, plan, params = setup(scene, t_end, resolution, precision, chunk_outputs=20)
+                 every=2, **switches):
+    scene = solitary_scene(eps, flume, gauges, depth, crest)
+    solver, plan, params = setup(scene, t_end, resolution, precision, chunk_outputs=20, **switches)
     plan = plan.replace(snapshot_outputs=tuple(range(0, plan.n_outputs + 1, every)))
     solver = get_solver("rans", solver.scene, plan)
     state, obs, snaps = run(solver, params, plan, progress=False)
@@ -240,7 +244,13 @@ def exact_celerity(eps, data_dir, depth=0.1):
     return float(t["Fr_exact"][np.isclose(t["A_over_h"], eps)][0]) * np.sqrt(G * depth)
 
 
-def solitary(eps, data_dir, resolution="coarse", depths=10.0, precision="float64") -> dict:
+def solitary_flume(depths, depth=0.1):
+    """(flume length, gauge x) of `solitary` for a travel of `depths` depths."""
+    travel = depths * depth
+    return 1.6 + travel, (1.0 + travel,)
+
+
+def solitary(eps, data_dir, resolution="coarse", depths=10.0, precision="float64", **switches) -> dict:
     """A solitary wave of A/h = eps in a flat channel (Grimshaw start, potential flow
     under it) travelling `depths` depths: celerity over the exact value - 1 (a line fit of
     the path of the wave's upper-half centroid after 0.15 s), crest height at the end over the start, the loss per
@@ -248,8 +258,8 @@ def solitary(eps, data_dir, resolution="coarse", depths=10.0, precision="float64
     c_exact = exact_celerity(eps, data_dir)
     depth = 0.1
     travel = depths * depth
-    solver, plan, obs, snaps = solitary_run(eps, 1.6 + travel, (1.0 + travel,), travel / c_exact + 0.1,
-                                            resolution, precision)
+    solver, plan, obs, snaps = solitary_run(eps, *solitary_flume(depths, depth), travel / c_exact + 0.1,
+                                            resolution, precision, **switches)
     time, x, a = crest_track(solver, plan, snaps, depth)
     m = time > 0.15
     c = np.polyfit(time[m], centroid_track(solver, plan, snaps, depth)[m], 1)[0]
@@ -295,13 +305,16 @@ def solitary_convergence(data_dir, grids, eps=0.3, depths=5.0) -> dict:
 
 # -- the particle solver ------------------------------------------------------------------
 def sph_setup(scene, t_end, resolution="coarse", precision="float64", trajectory=None, **switches):
-    """(solver, plan, params) of an SPH run."""
+    """(solver, plan, params) of an SPH run; resolution: a preset name or the spacing dp [m]."""
+    if not isinstance(resolution, str):
+        scene = scene.replace(run=dataclasses.replace(scene.run, resolution="custom", dp=float(resolution)))
+        resolution = "custom"
     plan = make_plan(scene, "sph", resolution=resolution, precision=precision, t_end=t_end, **switches)
     params = scene.params().astype(plan.dtype)
     return get_solver("sph", scene, plan, trajectory=trajectory), plan, params
 
 
-def sph_still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0.1, length=0.4) -> dict:
+def sph_still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0.1, length=0.4, **switches) -> dict:
     """Still water in a closed tank: after t_end, the mean water speed over sqrt(g h); the
     bottom wall's load (the repellent reactions) over rho g h times its length, i.e. the
     mean bottom pressure; the particle pressure against rho g (h - z), summed over all
@@ -310,7 +323,7 @@ def sph_still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0
     from .sph.forces import pressure
 
     scene = tank(length, depth, height=0.2, gauges=(0.5 * length,))
-    solver, plan, params = sph_setup(scene, t_end, resolution, precision)
+    solver, plan, params = sph_setup(scene, t_end, resolution, precision, **switches)
     state, obs, _ = run(solver, params, plan, progress=False)
     x, z = np.asarray(state.x), np.asarray(state.z)
     speed = np.hypot(np.asarray(state.u), np.asarray(state.w))
