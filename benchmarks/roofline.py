@@ -136,8 +136,9 @@ def chart(out, path):
         m = out["machine_peaks"][prec]
         bw, pk = m["triad"]["GB_per_s"], m["matmul"]["GFLOP_per_s"]
         ax.loglog(ai, jnp.minimum(pk, ai * bw), "k" + style, lw=1, label=f"roofline {prec} (DRAM triad)")
-        bwc = m["triad_in_cache"]["GB_per_s"]
-        ax.loglog(ai, jnp.minimum(pk, ai * bwc), color="0.6", ls=style, lw=1, label=f"{prec}, in-cache triad")
+        if "triad_in_cache" in m:
+            bwc = m["triad_in_cache"]["GB_per_s"]
+            ax.loglog(ai, jnp.minimum(pk, ai * bwc), color="0.6", ls=style, lw=1, label=f"{prec}, in-cache triad")
     for name, marker in (("sph_pair_loop", "o"), ("cg_iteration", "s")):
         for prec, colour in (("float32", "C0"), ("float64", "C3")):
             k = out["kernels"][name][prec]

@@ -219,11 +219,11 @@ def work_precision_table(d) -> list[str]:
         for key, pts in sorted(lines.items()):
             pts = sorted(pts, key=lambda p: -p["factor"])
             rows.append(f"| {WP_LABELS.get(name, name)} | {key} | "
-                        + "; ".join(f"x{p['factor']:g}: {p['error']:.3g} ({p['wall_per_sim_s']:.3g})" for p in pts)
+                        + "; ".join(f"x{p['factor']:.3g}: {p['error']:.3g} ({p['wall_per_sim_s']:.3g})" for p in pts)
                         + " |")
     for level, best in d.get("cheapest_case_ii", {}).items():
         if best:
-            rows += ["", f"Cheapest for {level} Case II gauge error: {best['line']} at x{best['factor']:g} of the paper "
+            rows += ["", f"Cheapest for {level} Case II gauge error: {best['line']} at x{best['factor']:.3g} of the paper "
                          f"spacing ({best['wall_per_sim_s']:.3g} wall s per simulated s, error {best['error']:.3g})."]
         else:
             rows += ["", f"Cheapest for {level} Case II gauge error: none of the runs reached it."]

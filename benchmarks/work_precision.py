@@ -56,8 +56,12 @@ from plungerjax.solver import get_solver
 VARIANTS = {"rans": {"laminar": {"turbulence": "laminar"}, "k-epsilon": {"turbulence": "k-epsilon"}},
             "sph": {"paper": {}, "wendland": {"sph_kernel": "wendland"}, "delta-SPH": {"density_diffusion": 0.1}}}
 FACTORS = {"rans": [2.83, 2.0, 1.41, 1.0], "sph": [2.5, 2.0, 1.5, 1.0]}
-FACTORS_CASE_II = {"rans": [4.0, 2.83, 2.0, 1.41, 1.0], "sph": [3.0, 2.5, 2.0, 1.5]}
+# the grid's box front must fall on a cell face (L / dx whole: 5, 7, 10, 14, 20 cells); at
+# x2.83 and x1.41 (7.07 and 14.1 cells) the gauge error was 0.51 and 0.56, against 0.22 and
+# 0.17 at x4 and x2 (a sliver column in front of the box)
+FACTORS_CASE_II = {"rans": [4.0, 20 / 7, 2.0, 20 / 14, 1.0], "sph": [3.0, 2.5, 2.0, 1.5]}
 REFERENCE_FACTOR = 1.0
+LINE_COLOURS = [f"{'grid' if s == 'rans' else 'SPH'} {v}" for s, vs in VARIANTS.items() for v in vs]
 CASE_T_END = 1.0
 PAPER = PRESETS["paper"]
 WINDOW = 20  # steps timed for the cost of (a), (b), (d)
@@ -173,14 +177,15 @@ def chart(out, path):
     labels = {"dam_break": "(a) dam break: front RMS rel. error", "solitary": "(b) solitary: |celerity error|",
               "case_ii": "(c) Case II: gauge RMS / max |eta|", "still": "(d) still water: speed / sqrt(gh)"}
     for ax, name in zip(axes[0], names, strict=True):
-        for i, (key, pts) in enumerate(sorted(out["problems"][name].items())):
+        for key, pts in sorted(out["problems"][name].items()):
+            colour = f"C{LINE_COLOURS.index(key.rsplit(' ', 1)[0]) % 10}"  # one colour per solver and variant
             pts = sorted(pts, key=lambda p: -p["factor"])
             err = [max(p["error"], 1e-16) for p in pts]
             ls = "-" if "float64" in key else "--"
-            ax.loglog(err, [p["wall_per_sim_s"] for p in pts], ls, marker="o", ms=3, color=f"C{i // 2}", label=key)
+            ax.loglog(err, [p["wall_per_sim_s"] for p in pts], ls, marker="o", ms=3, color=colour, label=key)
             for p, e in zip(pts, err, strict=True):
                 if p["factor"] == 1.0:
-                    ax.loglog(e, p["wall_per_sim_s"], "*", ms=12, color=f"C{i // 2}", mec="k")
+                    ax.loglog(e, p["wall_per_sim_s"], "*", ms=12, color=colour, mec="k")
         ax.set_xlabel(labels[name])
         ax.set_ylabel("wall s per simulated s")
         ax.grid(True, which="both", alpha=0.3)
@@ -211,8 +216,8 @@ def main():
     precisions = a.precisions.split(",")
     variants = {s: dict(list(vs.items())[:1]) for s, vs in VARIANTS.items()} if a.quick else VARIANTS
     factors = {"rans": [2.83, 2.0], "sph": [2.5, 2.0]} if a.quick else FACTORS
-    factors_c = {"rans": [2.83, 2.0], "sph": [3.0, 2.5]} if a.quick else FACTORS_CASE_II
-    ref_factor = 1.41 if a.quick else REFERENCE_FACTOR
+    factors_c = {"rans": [4.0, 2.0], "sph": [3.0, 2.5]} if a.quick else FACTORS_CASE_II
+    ref_factor = 20 / 14 if a.quick else REFERENCE_FACTOR
     out = {"factors": factors, "factors_case_ii": factors_c, "reference_factor": ref_factor,
            "case_ii_t_end": CASE_T_END, "paper_spacing": PAPER, "problems": {}}
     if path.exists():  # keep the problems not rerun
