@@ -72,6 +72,7 @@ def test_frames_add_snapshots_and_bad_frames_are_refused():
         figure_scene("II", "coarse", 0.4, frames=0.0)
 
 
+@pytest.mark.slow  # 77 s: beyond CI's budget since 2026-12-14 (the notebooks run the same face forces)
 def test_grid_face_forces_balance_the_solvers_fluid_force_and_figures_are_written(tmp_path, capsys):
     """Case II, coarse grid, 0.24 s (box in mid-water): the bottom-minus-top pressure force
     of the per-face integrals is the fluid force the solver applied in that step (2%: the

@@ -45,7 +45,10 @@ def test_dam_break_against_martin_moyce(shared_data, n2):
     assert abs(r["volume_change"]) < 1e-6
 
 
-@pytest.mark.parametrize(("eps", "celerity_bound"), [pytest.param(0.1, 0.03, marks=pytest.mark.slow), (0.3, 0.01)])
+# both slow (CI budget: 0.3 took 65 s of a 22-min CI on 2026-12-14); the paper-grid run of
+# benchmarks/grid_validation.py holds the same claims
+@pytest.mark.parametrize(("eps", "celerity_bound"), [pytest.param(0.1, 0.03, marks=pytest.mark.slow),
+                                                     pytest.param(0.3, 0.01, marks=pytest.mark.slow)])
 def test_solitary_wave_celerity_and_amplitude(shared_data, eps, celerity_bound):
     """A/h = 0.1 and 0.3 over 10 depths: celerity within 1% of the exact Euler value
     (A/h = 0.1: 3%, its crest is two cells high on the coarse grid; the 1% claim is

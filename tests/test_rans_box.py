@@ -43,6 +43,7 @@ def test_the_papers_cases_fall_stop_and_conserve_volume(name):
 
 
 
+@pytest.mark.slow  # 55 s (it solves at the paper grid too): beyond CI's budget since 2026-12-14
 def test_added_mass_of_a_box_touching_deep_water():
     """Pressure impulse of a box whose bottom just touches deep water: rho pi L^2 / 4
     (half a flat plate on a free surface, its image in the end wall the other half),
