@@ -54,6 +54,17 @@ def write(name: str, data: dict) -> Path:
     return path
 
 
+def save_figure(fig, path, **savefig_kw) -> Path:
+    """Write a matplotlib figure as PNG atomically, close it, and say where."""
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", **{"dpi": 110, **savefig_kw})
+    plt.close(fig)
+    print(f"wrote {path}")
+    return Path(path)
+
+
 def holds(x, bound, kind) -> bool:
     """Whether a metric x meets its claim: kind 'abs<' (|x| < bound), 'abs<=', 'abs-1<'
     (|x - 1| < bound), '>' or '>='."""

@@ -28,11 +28,10 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, write
+from _common import RESULTS, compile_and_time, save_figure, write
 from jax import lax
 
 import plungerjax as pj
-from plungerjax.io import atomic_path
 from plungerjax.plan import PRESETS
 from plungerjax.simulate import rollout
 from plungerjax.solver import get_solver
@@ -156,10 +155,7 @@ def chart(out, path):
     ax[2].set_xscale("log", base=2)
     ax[2].legend(fontsize=7)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, path)
 
 
 def main():

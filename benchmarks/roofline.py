@@ -33,10 +33,9 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
-from _common import RESULTS, compile_and_time, write
+from _common import RESULTS, compile_and_time, save_figure, write
 
 import plungerjax as pj
-from plungerjax.io import atomic_path
 from plungerjax.rans import freesurface as fs
 from plungerjax.rans.pressure import build_hierarchy, v_cycle
 from plungerjax.solver import get_solver
@@ -149,10 +148,7 @@ def chart(out, path):
     ax.set_title(f"Roofline, {out['cores']} cores, {out['resolution']} preset")
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
 
 
 def main():

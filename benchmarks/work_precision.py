@@ -41,14 +41,12 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, SHARED_DATA, compile_and_time, write
+from _common import RESULTS, SHARED_DATA, compile_and_time, save_figure, write
 from jax import lax
 
 import plungerjax as pj
 from plungerjax import validation as v
-from plungerjax.io import atomic_path
 from plungerjax.plan import PRESETS
 from plungerjax.simulate import rollout
 from plungerjax.solver import get_solver
@@ -192,10 +190,7 @@ def chart(out, path):
         ax.legend(fontsize=6)
     fig.suptitle("Work-precision (stars: the paper's spacing; solid float64, dashed float32)", fontsize=9)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, path)
 
 
 def main():
