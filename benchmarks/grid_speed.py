@@ -4,9 +4,9 @@ before cropping), float32 and float64 (issues: grid solver item 6, box item 6).
 Reports, per precision: compile time apart; wall seconds per simulated second (median of
 repeats of a fixed window of steps, started from the state at t = 0.2 s, box falling);
 CG iterations per step (three solves: phi0, phi1 and the exact-volume solve); and the
-split of a step among turbulence, momentum advection, the pressure solve (with the box
-coupling) and VOF, each part jitted alone on the same state (median of repeats). Ratios:
-float64 over float32 (same process).
+split of a step among turbulence, connectivity (the flood fill that finds enclosed air),
+momentum advection, the pressure solve (with the box coupling) and VOF, each part jitted
+alone on the same state (median of repeats). Ratios: float64 over float32 (same process).
 
     python benchmarks/grid_speed.py [--window 0.05] [--repeats 3]   # -> results/grid_speed.json
 """
@@ -40,12 +40,14 @@ def stage_split(solver, s, params):
     dt = solver.plan.dt
     adv_u, adv_w = advection(u0, w0, solver.dx, solver.dz)
     u = u0 + dt * (-adv_u + fx)
-    w = w0 + dt * (-adv_w + fz - pj.scene.G)
-    proj = jax.jit(lambda s, u, w: solver.coupled_projection(s, u, w, params, geom))
+    predicted = solver.predicted_cells(s, params, geom)
+    w = w0 + dt * (-adv_w + fz - pj.scene.G * solver.gravity_share(s.F, geom[0], predicted[1]))
+    proj = jax.jit(lambda s, u, w: solver.coupled_projection(s, u, w, params, geom, predicted))
     u1, w1, *_, geom1 = proj(s, u, w)
     V_new = box.open_volume(s.body.z)
     parts = {
         "turbulence": median_call(jax.jit(solver.stresses), s),
+        "connectivity": median_call(jax.jit(lambda s: solver.predicted_cells(s, params, geom)), s),
         "momentum_advection": median_call(jax.jit(lambda u, w: advection(u, w, solver.dx, solver.dz)), u0, w0),
         "pressure_and_box": median_call(proj, s, u, w),
         "vof": median_call(jax.jit(lambda F, u, w: _advect(F, u, w, s.parity, dt, solver.dx, solver.dz, geom1,

@@ -92,15 +92,38 @@ def test_vented_air_is_connected_to_the_atmosphere():
     assert not v[8, 2:5].any() and not v[8:11, 1].any()
 
 
-def test_a_trapped_bubble_keeps_its_volume_and_the_water_stays_still():
-    """Air enclosed by water carries the water's pressure (freesurface.py): still water
-    with a bubble stays still. Held at p = 0, the bubble would suck the water in."""
-    scene = tank(0.3, 0.1)
-    solver, plan, params = make(scene, 0.3)
+def _disc_fraction(x_edges, z_edges, xc, zc, radius, n=16):
+    """Fraction of each cell inside a disc (n x n sub-samples per cell)."""
+    fx = (np.arange(n) + 0.5) / n
+    xs = x_edges[:-1, None] + fx[None, :] * (x_edges[1] - x_edges[0])
+    zs = z_edges[:-1, None] + fx[None, :] * (z_edges[1] - z_edges[0])
+    inside = (xs[:, None, :, None] - xc) ** 2 + (zs[None, :, None, :] - zc) ** 2 < radius**2
+    return inside.mean(axis=(2, 3))
+
+
+def test_a_trapped_bubble_rises_with_its_buoyancy_and_keeps_its_volume():
+    """Enclosed air has no weight but the water's inertia (freesurface.py): a disc of it
+    starts to rise at g/2 (buoyancy rho g V over its own inertia rho V plus the added
+    mass rho V of a disc), not at 0 as neutrally buoyant air would, and not into the
+    water (held at p = 0 it would be sucked shut). The water volume stays to round-off."""
+    g = 9.81
+    scene = tank(0.4, 0.3, height=0.35, gauges=(0.01,))
+    solver, plan, params = make(scene, 0.1)
     state = solver.init(params)
-    i0, j0 = int(0.1 / plan.dx), int(0.04 / plan.dz)
-    F = state.F.at[i0:i0 + 3, j0:j0 + 4].set(0.0)
-    v.start_from(solver, type(state)(**{**state.__dict__, "F": F}))
-    state, obs, _ = run(solver, params, plan, progress=False)
-    assert float(jnp.max(jnp.abs(state.u))) < 1e-6 and float(jnp.max(jnp.abs(state.w))) < 1e-6
-    assert abs(float(jnp.sum(state.F[i0:i0 + 3, j0:j0 + 4]))) < 1e-9  # the void is still empty
+    disc = _disc_fraction(np.asarray(solver.x_edges), np.asarray(solver.z_edges), 0.2, 0.15, 0.03)
+    state = type(state)(**{**state.__dict__, "F": state.F * (1 - disc)})
+    one = solver.step(state, params)
+    core = disc > 0.999
+    w = np.asarray(0.5 * (one.w[:, 1:] + one.w[:, :-1]))
+    acceleration = float(w[core].mean()) / plan.dt
+    print(f"\nbubble's initial acceleration: {acceleration / (g / 2):.4f} g/2")
+    assert abs(acceleration / (g / 2) - 1) < 0.03  # 0.981 (walls, bottom and surface 4-5 radii away)
+    v.start_from(solver, state)
+    final, obs, _ = run(solver, params, plan, progress=False)
+    air = 1 - np.asarray(final.F)
+    zc = (np.arange(plan.nz) + 0.5) * plan.dz
+    below = zc[None, :] < 0.3 - 2 * plan.dz
+    rise = (air * below * zc[None, :]).sum() / (air * below).sum() - 0.15
+    assert rise > 0.01  # 2.0 cm in 0.1 s
+    volume = np.asarray(obs.water_volume)
+    assert abs(volume[-1] / volume[0] - 1) < 1e-9

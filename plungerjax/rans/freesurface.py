@@ -20,9 +20,18 @@ pressures (1 kPa against 100 kPa atmospheric) trapped air keeps its volume to 1%
 p = 0 it would act as a sink with no suction to close it, and its buoyancy-free void lifts
 the water around it. So air cells not connected to the atmosphere through open faces and
 other air cells (`vented`) join the pressure unknowns, with the water's continuity
-constraint: the trapped void keeps its volume and moves with the water, and the pressure
-around it is continuous. Connectivity is recomputed every step (a pocket that reopens
-vents at once).
+constraint: the trapped void keeps its volume, and the pressure around it is continuous.
+Connectivity is recomputed every step (a pocket that reopens vents at once).
+
+Trapped air has no weight (`weight_on_z_faces`: gravity acts on a face in proportion to
+the water beside it) but is carried with the water's inertia (one density in the
+projection). So its pressure has no hydrostatic gradient of its own, the water around it
+is pushed in below, and it rises. Measured (tests/test_rans.py): a circular bubble starts
+at 0.98 g/2, the analytic g/2 of a weightless disc with the water's inertia (its own plus
+the added mass rho V), 1-2% lower in a tank of a few diameters. A massless bubble would
+start at g: this model halves the initial acceleration of real air, while the buoyancy
+(rho g V) is exact. Given the water's weight instead, trapped air was neutrally buoyant
+and never rose: the pocket left at the box's front lifted the water above it for good.
 
 Velocities on faces that touch no water cell are extended from their neighbours after
 each projection (a few sweeps of neighbour averaging), so the VOF fluxes and the
@@ -99,6 +108,20 @@ def pressure_cells(F, V=None, Ax=None, Az=None, outlet_open: bool = False):
     air = ~water if V is None else ~water & (V > V_MIN)
     enclosed = air & ~vented(lax.stop_gradient(air), Ax, Az, outlet_open)
     return (water | enclosed).astype(F.dtype)
+
+
+def weight_on_z_faces(F_rel, enclosed):
+    """Gravity's share on each z-face (nx, nz+1): the water fraction of the face (mean of
+    its two cells) where a face touches enclosed air, 1 elsewhere. Trapped air then has no
+    weight but the water's inertia: its pressure is uniform (no hydrostatic gradient of
+    its own), so the water around it is pushed in below and it rises (buoyancy), until it
+    reaches the atmosphere and vents."""
+    e = enclosed.astype(F_rel.dtype)
+    touches = jnp.maximum(e[:, 1:], e[:, :-1])
+    share = 0.5 * (F_rel[:, 1:] + F_rel[:, :-1])
+    inner = 1.0 - touches * (1.0 - share)
+    ones = jnp.ones_like(F_rel[:, :1])
+    return jnp.concatenate([ones, inner, ones], axis=1)
 
 
 def relative(F, V):

@@ -170,13 +170,14 @@ class RansSolver:
         u_b = s.u[-1] - nu * (s.u[-1] - s.u[-2])
         return s.u.at[-1].set(jnp.where(s.F[-1] > 0, u_b, 0.0))
 
-    def project(self, u, w, F, phi0, geometry=(None, None, None), source=None, W=0.0):
+    def project(self, u, w, F, phi0, geometry=(None, None, None), source=None, W=0.0, liq=None):
         """u - grad phi with div(A u) = source in the water; (u, w, phi, iterations).
 
-        source: the rate the box takes open volume, -dV/dt (nx, nz) [1/s], or None."""
+        source: the rate the box takes open volume, -dV/dt (nx, nz) [1/s], or None.
+        liq: the pressure cells where the caller has them (else found here)."""
         V, Ax, Az = geometry
         u, w = self.walls(u, w, Ax, Az, W)
-        liq = self.pressure_cells(F, geometry)
+        liq = self.pressure_cells(F, geometry) if liq is None else liq
         a = fs.poisson_stencil(F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=liq)
         rhs = self.rhs(u, w, liq, geometry, source)
         phi, info = solve(a, rhs, x0=phi0, tol=self.tol, maxiter=200)
@@ -186,6 +187,11 @@ class RansSolver:
         """Water and enclosed air (freesurface.py): the cells with a pressure unknown."""
         V, Ax, Az = geometry
         return fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == "radiation")
+
+    def gravity_share(self, F, V, cells):
+        """Gravity's share per z-face: none in enclosed air (freesurface.weight_on_z_faces).
+        cells: the pressure cells (water and enclosed air)."""
+        return fs.weight_on_z_faces(fs.relative(F, V), cells - fs.water_mask(F, V))
 
     def rhs(self, u, w, liq, geometry, source=None):
         """-div(A u*) + source in the pressure cells (Eq. 1 with the box's swept volume)."""
@@ -210,18 +216,33 @@ class RansSolver:
         Az = Az.at[:, :-1].multiply(jnp.where(closing, 0.0, 1.0))
         return V, Ax, Az
 
-    def coupled_projection(self, s: RansState, u, w, params, start_geometry):
+    def predicted_cells(self, s: RansState, params, start_geometry):
+        """The step's first geometry and its pressure cells: the box's start (V, Ax, Az)
+        with the faces it closes by the predicted bottom Z + dt (W - kick g dt) shut."""
+        if self.box is None:
+            return start_geometry, self.pressure_cells(s.F, start_geometry)
+        V, Ax0, Az0 = start_geometry
+        geometry = self.closing_faces(s.F, V, self.box_at(params).open_volume(self.predicted_bottom(s)), Ax0, Az0)
+        return geometry, self.pressure_cells(s.F, geometry)
+
+    def predicted_bottom(self, s: RansState):
+        """Z + dt (W - kick g dt): where the step's volume source goes (refined in the
+        coupled projection)."""
+        dt = self.plan.dt
+        return s.body.z + dt * (s.body.w - s.body.kick * G * dt)
+
+    def coupled_projection(self, s: RansState, u, w, params, start_geometry, predicted):
         """Pressure and box velocity together (module docstring, step 3).
 
-        start_geometry: (V, Ax, Az) of the box at the start of the step."""
+        start_geometry: (V, Ax, Az) of the box at the start of the step; predicted: the
+        geometry and pressure cells of `predicted_cells`."""
         dt, box = self.plan.dt, self.box_at(params)
         Z, W = s.body.z, s.body.w
-        Z_pred = Z + dt * (W - s.body.kick * G * dt)  # where the source goes (refined below)
+        Z_pred = self.predicted_bottom(s)
         V, Ax0, Az0 = start_geometry
-        geometry = self.closing_faces(s.F, V, box.open_volume(Z_pred), Ax0, Az0)
+        geometry, water = predicted
         _, Ax, Az = geometry
         u, w = self.walls(u, w, Ax, Az, W)
-        water = self.pressure_cells(s.F, geometry)
         a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=water)
         rate = box.volume_rate(Z, Z_pred)  # dV/dZ; the source is -dV/dt = -rate W' (Z' = Z + dt W')
         r0 = self.rhs(u, w, water, geometry)  # A phi = -div(A u*) + source
@@ -265,19 +286,21 @@ class RansSolver:
         geometry = self.geometry(s.body.z, box)
         with jax.named_scope("turbulence"):
             k, eps, fx, fz = self.stresses(s)
+        with jax.named_scope("connectivity"):
+            predicted = self.predicted_cells(s, params, geometry)
         with jax.named_scope("momentum"):
             u0, w0 = self.walls(s.u, s.w, geometry[1], geometry[2], s.body.w)
             adv_u, adv_w = advection(u0, w0, dx, dz)
             u = u0 + dt * (-adv_u + fx)
-            w = w0 + dt * (-adv_w + fz - G)
+            w = w0 + dt * (-adv_w + fz - G * self.gravity_share(s.F, geometry[0], predicted[1]))
             if self.plan.outlet == "radiation":
                 u = u.at[-1].set(self.radiate(s, params)[-1])
         with jax.named_scope("pressure"):
             if self.box is None:
-                u, w, phi, its = self.project(u, w, s.F, s.phi)
+                u, w, phi, its = self.project(u, w, s.F, s.phi, liq=predicted[1])
                 phi1, body, forces, V_new = s.phi1, s.body, s.forces, None
             else:
-                u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params, geometry)
+                u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params, geometry, predicted)
                 V_new = box.open_volume(body.z)
         with jax.named_scope("vof"):
             F, clipped, out = _advect(s.F, u, w, s.parity, dt, dx, dz, geometry, V_new)
