@@ -54,6 +54,14 @@ def write(name: str, data: dict) -> Path:
     return path
 
 
+def memory_bytes(compiled) -> dict:
+    """XLA's memory for a compiled program: arguments, outputs, temporaries [bytes]."""
+    m = compiled.memory_analysis()
+    out = {k: int(getattr(m, f"{k}_size_in_bytes", 0)) for k in ("argument", "output", "temp", "generated_code")}
+    out["total"] = out["argument"] + out["output"] + out["temp"]
+    return out
+
+
 def save_figure(fig, path, **savefig_kw) -> Path:
     """Write a matplotlib figure as PNG atomically, close it, and say where."""
     import matplotlib.pyplot as plt

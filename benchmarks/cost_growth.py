@@ -29,7 +29,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, save_figure, write
+from _common import RESULTS, compile_and_time, memory_bytes, save_figure, write
 from jax import lax
 
 import plungerjax as pj
@@ -39,14 +39,6 @@ from plungerjax.solver import get_solver
 from plungerjax.sweep import envelope_scene, member_params
 
 CASE = "L10H10P3"
-
-
-def memory_bytes(compiled) -> dict:
-    """XLA's memory for a compiled program: arguments, outputs, temporaries [bytes]."""
-    m = compiled.memory_analysis()
-    out = {k: int(getattr(m, f"{k}_size_in_bytes", 0)) for k in ("argument", "output", "temp", "generated_code")}
-    out["total"] = out["argument"] + out["output"] + out["temp"]
-    return out
 
 
 def fit_exponent(n, y) -> float:

@@ -25,7 +25,7 @@ import json
 import time
 
 import numpy as np
-from _common import RESULTS, write
+from _common import RESULTS, save_figure, write
 
 import plungerjax as pj
 from plungerjax.sweep import read_sweep, sweep
@@ -114,9 +114,7 @@ def chart(maps: list, path) -> None:
             ax.set_yscale("log")
     handles = [plt.Line2D([], [], marker="s", ls="", color=c, label=k) for k, c in colours.items()]
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, path)
 
 
 def main() -> None:

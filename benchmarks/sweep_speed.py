@@ -19,7 +19,7 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, write
+from _common import RESULTS, compile_and_time, memory_bytes, write
 
 import plungerjax as pj
 from plungerjax.simulate import rollout
@@ -44,12 +44,11 @@ def measure(solver_name: str, t_end: float, repeats: int) -> dict:
     batched = jax.jit(jax.vmap(one))
     t1, _ = compile_and_time(single, base.replace(start=jnp.float32(STARTS[-1])), repeats=repeats)
     t8, _ = compile_and_time(batched, batch, repeats=repeats)
-    mem = batched.lower(batch).compile().memory_analysis()
-    mem1 = single.lower(base).compile().memory_analysis()
-    per_member = (mem.temp_size_in_bytes + mem.output_size_in_bytes) / len(STARTS)
+    mem, mem1 = memory_bytes(batched.lower(batch).compile()), memory_bytes(single.lower(base).compile())
+    per_member = (mem["temp"] + mem["output"]) / len(STARTS)
     out = {"solver": solver_name, "t_end": t_end, "n_steps": plan.n_steps, "single": t1, "batch8": t8,
            "ratio_batch8_over_8_single": t8["median_s"] / (len(STARTS) * t1["median_s"]),
-           "bytes_per_member": per_member, "bytes_single": mem1.temp_size_in_bytes + mem1.output_size_in_bytes}
+           "bytes_per_member": per_member, "bytes_single": mem1["temp"] + mem1["output"]}
     print(f"{solver_name}: one {t1['median_s']:.3f} s, batch of 8 {t8['median_s']:.3f} s "
           f"(ratio {out['ratio_batch8_over_8_single']:.3f}), {per_member / 2**20:.1f} MiB per member")
     return out
