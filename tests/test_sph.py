@@ -13,7 +13,7 @@ from plungerjax import validation as v
 from plungerjax.errors import RecordError, SceneError, SimulationDiverged
 from plungerjax.scene import Column
 from plungerjax.simulate import run
-from plungerjax.sph.forces import Constants, water_sums
+from plungerjax.sph.forces import Constants, continuity, water_sums
 from plungerjax.sph.kernels import johnson, line_kernel, wendland
 from plungerjax.sph.neighbours import (
     CellGrid,
@@ -217,6 +217,38 @@ def test_pair_forces_conserve_momentum_to_round_off():
     px, pz = float(jnp.sum(a[5] * ax)), float(jnp.sum(a[5] * az))
     scale = float(jnp.sum(a[5] * jnp.abs(ax)))
     assert scale > 1.0 and abs(px) < 1e-12 * scale and abs(pz) < 1e-12 * scale
+
+
+def test_coincident_particles_exert_no_force_and_no_nan():
+    """Two water particles at one point (negative pressure merged such a pair in Case III
+    at the paper spacing, float32): finite rates (NaN before r = 0 was excluded), and
+    momentum still conserved to round-off."""
+    rng = np.random.default_rng(4)
+    dp, h = 0.004, 0.0052
+    k = np.arange(12)
+    x, z = np.meshgrid(k * dp, k * dp)
+    x, z = x.ravel() + rng.normal(0, 0.1 * dp, x.size), z.ravel() + rng.normal(0, 0.1 * dp, x.size)
+    n = x.size
+    rho = 1000 * (1 + rng.uniform(-0.01, 0.01, n))
+    u, w, mass = rng.normal(0, 0.3, n), rng.normal(0, 0.3, n), 1000 * dp * dp * np.ones(n)
+    grid = CellGrid.covering(-0.01, 0.06, -0.01, 0.06, 2 * h, 64)
+    kc = Constants(h=h, c0=24.0, B=24.0**2 * 1000 / 7, D=5.76, r0=dp, spacing=dp / 2)
+
+    def rates(x, z):
+        order = np.asarray(sort_order(grid, jnp.asarray(x), jnp.asarray(z)))
+        a = [jnp.asarray(q[order]) for q in (x, z, u, w, rho, mass)]
+        nb = candidates(grid, a[0], a[1])
+        ax, az = water_sums(kc, 0.07, *a, nb.index)
+        drho = continuity(kc, *a, nb.index)
+        back = np.argsort(order)
+        return np.asarray(ax)[back], np.asarray(az)[back], np.asarray(drho)[back]
+
+    i, m = 60, 61
+    x2, z2 = x.copy(), z.copy()
+    x2[m], z2[m] = x2[i], z2[i]
+    ax, az, drho = rates(x2, z2)
+    assert np.all(np.isfinite(ax)) and np.all(np.isfinite(az)) and np.all(np.isfinite(drho))
+    assert abs(np.sum(mass * ax)) < 1e-12 * np.sum(mass * np.abs(ax))
 
 
 # -- still water, dam break, floating box ------------------------------------------------------

@@ -130,11 +130,18 @@ def wall_force(k: Constants, dx, dz, nx, nz, wall):
 
 
 def _geometry(k: Constants, x, z, xq, zq, index, support):
-    """Pair offsets (query minus candidate), safe r^2 and the in-range mask."""
+    """Pair offsets (query minus candidate), safe r^2 and the in-range mask.
+
+    Two particles at one point (r = 0 in the working precision) are not a pair: the
+    direction r_ab / r of every pair term is undefined there (0/0), and by symmetry the
+    pair exerts no net force. Negative pressure (Tait, rho < rho0) makes pairs attract
+    and can merge two particles: seen once, Case III at the paper spacing in float32,
+    where two water particles on the box's top coincided at t = 0.645 s and the run
+    stopped with NaN."""
     j = jnp.maximum(index, 0)
     dx, dz = xq[:, None] - x[j], zq[:, None] - z[j]
     r2 = dx * dx + dz * dz
-    near = (index >= 0) & (r2 < support * support)
+    near = (index >= 0) & (r2 < support * support) & (r2 > 0)
     return j, dx, dz, jnp.where(near, r2, 1.0), near  # r^2 = 1 where unused: no 0/0
 
 
