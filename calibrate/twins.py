@@ -70,7 +70,7 @@ def run_study(name: str, resolution: str, t_end: float, max_iter: int) -> dict:
     plan = pj.plan(scene, spec["solver"], resolution=resolution, precision="float64", t_end=t_end)
     t0 = time.perf_counter()
     fit = calibrate(scene, spec["solver"], rec, spec["params"], start=spec["start"], plan=plan,
-                    max_iter=max_iter, progress=True)
+                    max_iter=max_iter, progress=True, checkpoint="planned")
     wall = time.perf_counter() - t0
     RESULTS.mkdir(parents=True, exist_ok=True)
     write_calibration(fit, RESULTS / f"{name}.h5")

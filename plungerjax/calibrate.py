@@ -163,13 +163,17 @@ def check_gradient_paths(names, solver: str, plan, scene) -> None:
 def calibrate(scene, solver: str, records, params=("friction",), *, start: dict | None = None,
               bounds: dict | None = None, plan=None, optimizer="lbfgs", learning_rate: float = 0.3,
               max_iter: int = 30, gtol: float = 1e-4, rtol: float = 1e-9, window=None, weights=None,
-              progress: bool | None = None, trajectory=None, base_params=None) -> Calibration:
+              progress: bool | None = None, trajectory=None, base_params=None,
+              checkpoint=True) -> Calibration:
     """Fit `params` of `scene` run by `solver` to gauge `records` (io.Records); see the
     module docstring. start: {name: initial value} (default: the scene's, offset 0);
-    bounds: {name: (lo, hi)} (default BOUNDS); plan: default `plan(scene, solver)`."""
+    bounds: {name: (lo, hi)} (default BOUNDS); plan: default `plan(scene, solver)`.
+    checkpoint: reverse mode's scheme (`simulate.checkpoint_scheme`), or "planned" for
+    the interval `simulate.checkpoint_interval` plans from measured memory (two extra
+    compiles; what runs with many steps per output, SPH at the paper spacing, need)."""
     from .io import Result
     from .plan import plan as make_plan
-    from .simulate import rollout
+    from .simulate import checkpoint_interval, rollout
     from .solver import get_solver
 
     names = canonical_params(params)
@@ -205,9 +209,12 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     def physical(u):
         return {n: to_physical(n, u[n], bounds[n]) for n in names}
 
+    if checkpoint == "planned":
+        checkpoint = checkpoint_interval(sol, base, plan)
+
     def run(p):
         q = base.replace(**{n: p[n] for n in names if n != "offset"})
-        _, obs, _ = rollout(sol, q, plan)
+        _, obs, _ = rollout(sol, q, plan, checkpoint=checkpoint)
         return obs
 
     def loss_u(u):

@@ -7,9 +7,13 @@ Two ways through the same step:
   every output), updates the progress bar, takes field snapshots and, if asked, writes a
   state checkpoint from which `resume=True` continues with identical results.
 - `rollout`: one pure, traceable function for `jax.grad`, `jax.vmap` and `jax.jit`.
-  With `checkpoint=True` it nests scans (segments of outputs, outputs of steps) with
-  `jax.checkpoint` on both levels, so reverse mode keeps about sqrt(n_outputs) + n_outputs /
-  sqrt(n_outputs) + steps_per_output states instead of one per step.
+  Reverse mode is checkpointed (`checkpoint_scheme`): by default the state at every output
+  is saved and each output's steps are recomputed once in the backward pass (one state
+  per output instead of one per step, plus one output's residuals); where n_outputs
+  states would not fit in SAVED_STATES_BUDGET, scans are nested (segments of sqrt(n)
+  outputs, both levels checkpointed: about 2 sqrt(n_outputs) states, one more forward
+  pass). `checkpoint_interval` plans the steps between saved states from measured memory
+  (saved states against one stretch's residuals), for runs whose outputs span many steps.
 
 `simulate(scene, solver, params, plan)` picks `run` for concrete params and `rollout`
 when it is being traced (under grad, vmap or jit), and returns a `Result` either way.
@@ -67,34 +71,123 @@ def _chunk_fn(solver, n_out: int, steps_per_output: int):
     return chunk
 
 
-def rollout(solver, params, plan, state=None, checkpoint: bool = True):
+SAVED_STATES_BUDGET = 2**30  # [bytes] one saved state per output up to this, else nested segments
+GRADIENT_MEMORY_BUDGET = 6 * 2**30  # [bytes] what `checkpoint_interval` plans a gradient into
+
+
+def state_bytes(state) -> int:
+    return sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(state))
+
+
+def checkpoint_scheme(state, n_outputs: int, checkpoint, steps_per_output: int = 1):
+    """How `rollout` checkpoints reverse mode: "none"; an int b, the steps between saved
+    states (one level: each stretch of b steps is recomputed once in the backward pass,
+    with its residuals; b at most steps_per_output, or a multiple of it); "outputs", the
+    same with b = steps_per_output; or "nested" (two levels: segments of sqrt(n) outputs,
+    whose outputs' states are recomputed too: one more forward pass, ~2 sqrt(n) states).
+    True or "auto" takes "outputs" while n_outputs states fit in SAVED_STATES_BUDGET.
+    `checkpoint_interval` plans b from measured memory."""
+    if checkpoint is False or checkpoint == "none":
+        return "none"
+    if checkpoint == "outputs":
+        return steps_per_output
+    if checkpoint == "nested":
+        return "nested"
+    if isinstance(checkpoint, int) and not isinstance(checkpoint, bool):
+        if checkpoint < 1 or (checkpoint > steps_per_output and checkpoint % steps_per_output):
+            raise ValueError(f"checkpoint: {checkpoint} steps, expected at most steps_per_output = "
+                             f"{steps_per_output} or a multiple of it")
+        return checkpoint
+    if checkpoint not in (True, "auto"):
+        raise ValueError(f"checkpoint: {checkpoint!r}, expected True, False, 'auto', 'outputs', 'nested', "
+                         "'none' or a number of steps")
+    fits = (n_outputs + 1) * state_bytes(state) <= SAVED_STATES_BUDGET
+    return steps_per_output if fits else "nested"
+
+
+def step_residual_bytes(solver, params, state=None) -> int:
+    """What reverse mode keeps per step it does not recompute [bytes]: the growth of XLA's
+    temporary memory for the gradient of `_advance` (the loop a rollout's stretch runs)
+    from 4 to 8 steps (compiled, not run; a single step's gradient fuses its forward and
+    backward and keeps nothing)."""
+    state = solver.init(params) if state is None else state
+
+    def temp(k):
+        def loss(s):
+            out = _advance(solver, s, params, k)
+            return sum(jnp.sum(x) for x in jax.tree_util.tree_leaves(out) if jnp.issubdtype(x.dtype, jnp.inexact))
+
+        compiled = jax.jit(jax.grad(loss, allow_int=True)).lower(state).compile()
+        return compiled.memory_analysis().temp_size_in_bytes
+
+    return max(0, int(temp(8) - temp(4)) // 4)
+
+
+def gradient_memory(n_steps: int, interval: int, S: int, R: int) -> int:
+    """Reverse-mode memory [bytes] of one-level checkpointing every `interval` steps: the
+    saved states, plus one stretch's backward, which keeps each step's carried state and
+    its residuals R (measured on the SpringChain toy: within 1.4x of XLA's temporaries)."""
+    return (n_steps // interval + 1) * S + interval * (R + S)
+
+
+def checkpoint_interval(solver, params, plan, budget: int = GRADIENT_MEMORY_BUDGET) -> int | str:
+    """The steps b between saved states for one-level checkpointing (`rollout`), planned
+    from measured memory (`gradient_memory`): n/b saved states against one stretch of b
+    steps' residuals, smallest near b = sqrt(n S / (R + S)); among the intervals up to
+    steps_per_output and its multiples, the one nearest that optimum that fits the budget.
+    "nested" when none fits."""
+    state = solver.init(params)
+    S, R = state_bytes(state), step_residual_bytes(solver, params, state)
+    spo, n = plan.steps_per_output, plan.n_steps
+    candidates = list(range(1, spo + 1)) + [m * spo for m in range(2, plan.n_outputs + 1)]
+    fitting = [b for b in candidates if gradient_memory(n, b, S, R) <= budget]
+    if not fitting:
+        return "nested"
+    best = math.sqrt(n * S / (R + S))
+    return min(fitting, key=lambda b: abs(math.log(b / best)))
+
+
+def rollout(solver, params, plan, state=None, checkpoint=True):
     """Pure: the initial record plus plan.n_outputs records; (final state, obs, guards).
 
     Every leaf of the returned observations has a leading axis of n_outputs + 1.
+    checkpoint: the reverse-mode scheme (`checkpoint_scheme`).
     """
     state = solver.init(params) if state is None else state
     spo, n = plan.steps_per_output, plan.n_outputs
+    scheme = checkpoint_scheme(state, n, checkpoint, spo)
+
+    def advance(s, steps):
+        return _advance(solver, s, params, steps), None
 
     def frame(s, _):
-        s = _advance(solver, s, params, spo)
+        if isinstance(scheme, int) and scheme < spo:  # saved every `scheme` steps within an output
+            q, r = divmod(spo, scheme)
+            s, _ = lax.scan(jax.checkpoint(lambda c, x: advance(c, scheme)), s, None, length=q)
+            if r:
+                s = jax.checkpoint(lambda c: _advance(solver, c, params, r))(s)
+        else:
+            s = _advance(solver, s, params, spo)
         return s, _record(solver, s, params)
 
-    if checkpoint:
+    if scheme == "nested":
         frame = jax.checkpoint(frame)
-    seg = max(1, int(round(math.sqrt(n)))) if checkpoint else n
-    n_seg, rest = divmod(n, seg)
+    group = scheme // spo if isinstance(scheme, int) and scheme >= spo else (
+        max(1, int(round(math.sqrt(n)))) if scheme == "nested" else n)
+    n_groups, rest = divmod(n, group)
 
-    def segment(s, _):
-        return lax.scan(frame, s, None, length=seg)
+    def outputs(s, _):
+        return lax.scan(frame, s, None, length=group)
 
-    if checkpoint:
-        segment = jax.checkpoint(segment)
+    if scheme == "nested" or (isinstance(scheme, int) and scheme >= spo):
+        outputs = jax.checkpoint(outputs)
     first = _record(solver, state, params)
-    state, recs = lax.scan(segment, state, None, length=n_seg)
-    recs = jax.tree_util.tree_map(lambda a: a.reshape((n_seg * seg,) + a.shape[2:]), recs)
+    state, recs = lax.scan(outputs, state, None, length=n_groups)
+    recs = jax.tree_util.tree_map(lambda a: a.reshape((n_groups * group,) + a.shape[2:]), recs)
     parts = [jax.tree_util.tree_map(lambda a: a[None], first), recs]
     if rest:
-        state, tail = lax.scan(frame, state, None, length=rest)
+        tail_frame = jax.checkpoint(frame) if isinstance(scheme, int) and scheme >= spo else frame
+        state, tail = lax.scan(tail_frame, state, None, length=rest)
         parts.append(tail)
     recs = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a), *parts)
     return state, recs[0], recs[1]

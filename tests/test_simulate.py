@@ -40,14 +40,72 @@ def _temp_bytes(plan, checkpoint):
 
 def test_checkpointing_bounds_gradient_memory():
     plan = toy_plan()
-    plain, ckpt = _temp_bytes(plan, False), _temp_bytes(plan, True)
+    plain, ckpt = _temp_bytes(plan, False), _temp_bytes(plan, "nested")
     print(f"\npeak temp memory of the 10,000-step gradient: plain {plain} B, checkpointed {ckpt} B")
     assert ckpt * 10 < plain
     # sqrt growth: 4x the steps (2x records, 2x steps per record) at most 2x the memory,
     # while plain reverse mode grows 4x
     big = toy_plan(n_steps=40_000, steps_per_output=200)
-    assert _temp_bytes(big, True) < 2.0 * ckpt
+    assert _temp_bytes(big, "nested") < 2.0 * ckpt
     assert _temp_bytes(big, False) > 3.5 * plain
+    # one level: a state per output (and one output's steps), so 4x the steps with 2x the
+    # records grow it about 2x, still far under plain reverse mode
+    one, one_big = _temp_bytes(plan, "outputs"), _temp_bytes(big, "outputs")
+    assert one * 5 < plain and one_big < 2.5 * one
+
+
+def test_checkpoint_schemes_give_the_same_gradient():
+    """Checkpointing changes what is recomputed, not the result: every scheme (saved
+    states every 20 or 30 steps within an output of 100, every output, every 3 outputs,
+    nested segments) gives the plain gradient; "auto" picks one level for a small state and
+    nested segments when the saved states would pass the budget."""
+    from plungerjax.simulate import checkpoint_scheme
+
+    plan = toy_plan(n_steps=2000)
+    schemes = ("none", "outputs", "nested", True, 20, 30, 300)
+    grads = {c: jax.grad(loss)(P, plan, c) for c in schemes}
+    for c, g in grads.items():
+        assert float(g.damping) == pytest.approx(float(grads["none"].damping), rel=1e-12), c
+    state = Oscillator(plan).init(P)
+    spo = plan.steps_per_output
+    assert checkpoint_scheme(state, plan.n_outputs, True, spo) == spo
+    assert checkpoint_scheme(state, 10**12, "auto", spo) == "nested"
+    with pytest.raises(ValueError, match="checkpoint"):
+        checkpoint_scheme(state, 10, "sometimes", spo)
+    with pytest.raises(ValueError, match="or a multiple of it"):
+        checkpoint_scheme(state, 10, 150, spo)
+
+
+def test_checkpoint_interval_trades_saved_states_against_residuals():
+    """The planned interval sits near sqrt(n S / (R + S)) and the compiled gradient's
+    memory is within 1.5x of the plan's estimate (measured over intervals of 5 to 1000
+    steps: 1.0-1.4x); a budget nothing fits falls back to nested segments."""
+    from toy import SpringChain
+
+    from plungerjax.simulate import checkpoint_interval, gradient_memory, state_bytes, step_residual_bytes
+
+    plan = toy_plan(n_steps=4000, steps_per_output=40)
+    solver = SpringChain(plan)
+    S, R = state_bytes(solver.init(P)), step_residual_bytes(solver, P)
+    assert R > 0
+    b = checkpoint_interval(solver, P, plan, budget=10**9)
+    assert b <= plan.steps_per_output or b % plan.steps_per_output == 0
+    best = (plan.n_steps * S / (R + S)) ** 0.5
+    assert best / 3 <= b <= best * 3
+
+    def chain_loss(p, c):
+        return jnp.sum(rollout(solver, p, plan, checkpoint=c)[1].z ** 2)
+
+    def temp(c):
+        return jax.jit(jax.grad(lambda p: chain_loss(p, c))).lower(P).compile().memory_analysis().temp_size_in_bytes
+
+    estimate = gradient_memory(plan.n_steps, b, S, R)
+    print(f"\nchain: S {S} B, R {R} B, interval {b} (optimum {best:.1f}); gradient temp {temp(b)} B, "
+          f"estimate {estimate} B; every output {temp('outputs')} B, none {temp('none')} B")
+    assert estimate / 1.5 <= temp(b) <= 1.5 * estimate and temp(b) < temp("none") / 5
+    assert float(jax.grad(chain_loss)(P, b).damping) == pytest.approx(float(jax.grad(chain_loss)(P, "none").damping),
+                                                                      rel=1e-10)
+    assert checkpoint_interval(solver, P, plan, budget=1) == "nested"
 
 
 def test_rollout_equals_host_run():
