@@ -32,6 +32,7 @@ SUITE = {
     "physics_switches": ("physics_switches.py", ["--resolution", "paper"], ["--t-end", "0.3"]),
     "roofline": ("roofline.py", [], ["--quick", "--repeats", "3"]),
     "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1"]),
+    "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1"]),
 }
 
 

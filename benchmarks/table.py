@@ -208,6 +208,32 @@ def cost_growth_table(d) -> list[str]:
     return rows
 
 
+def gradient_cost_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Gradient against forward run, Case II from release ({m['cpu_count']} cores, {m['date'][:10]}; "
+            "`benchmarks/gradient_cost.py`): wall time of one gradient (compile apart) over the forward rollout "
+            "in the same process, per checkpointing scheme (`simulate.checkpoint_scheme`), and XLA's memory for "
+            "the compiled gradient:", "",
+            "| solver, d/d(param), spacing, precision, steps | state / residuals per step | every output | "
+            "nested (sqrt segments) | planned interval |", "|---|---|---|---|---|"]
+    for name, r in d["solvers"].items():
+        cells = []
+        for scheme in ("outputs", "nested", "planned"):
+            x = r["schemes"][scheme]
+            label = f" (every {x['checkpoint']} steps)" if scheme == "planned" else ""
+            cells.append(f"{x['over_forward']:.2f}x, {x['memory']['total'] / 2**20:.0f} MiB{label}")
+        rows.append(f"| {SOLVER_NAMES.get(name, name)}, d/d({r['param']}), {r['resolution']}, {r['precision']}, "
+                    f"{r['steps']} ({r['steps_per_output']} per output) | {r['state_bytes'] / 2**20:.2f} / "
+                    f"{r['step_residual_bytes'] / 2**20:.1f} MiB | " + " | ".join(cells) + " |")
+    for name, r in d.get("paper_2s", {}).items():
+        est = r.get("estimated_bytes")
+        rows += ["", f"{SOLVER_NAMES.get(name, name)}, 2 s at the paper preset, float32 ({r['steps']} steps, "
+                     f"{r['steps_per_output']} per output): planned every {r['planned_interval']} steps, compiled "
+                     f"gradient {r['memory']['total'] / 2**30:.2f} GiB"
+                     + (f" (plan's estimate {est / 2**30:.2f} GiB)" if est else "") + "."]
+    return rows
+
+
 WP_LABELS = {"dam_break": "(a) dam break, front RMS error", "solitary": "(b) solitary A/h = 0.3, celerity error",
              "case_ii": "(c) Case II, gauge RMS / max eta", "still": "(d) still water, speed / sqrt(gh)"}
 
@@ -242,7 +268,8 @@ def tables() -> str:
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
                      ("sweep_speed", sweep_table), ("stability", stability_table),
                      ("physics_switches", physics_switches_table), ("roofline", roofline_table),
-                     ("cost_growth", cost_growth_table), ("work_precision", work_precision_table)):
+                     ("cost_growth", cost_growth_table), ("gradient_cost", gradient_cost_table),
+                     ("work_precision", work_precision_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]

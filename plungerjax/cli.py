@@ -142,6 +142,19 @@ def _parse_pairs(spec: str | None, what: str) -> dict:
     return out
 
 
+def _checkpoint_arg(value: str):
+    """--checkpoint: a scheme name or a number of steps between saved states."""
+    if value in ("planned", "auto", "outputs", "nested"):
+        return value
+    try:
+        steps = int(value)
+    except ValueError:
+        raise SceneError("--checkpoint", value, "planned, auto, outputs, nested or a number of steps") from None
+    if steps < 1:
+        raise SceneError("--checkpoint", value, "a number of steps >= 1")
+    return steps
+
+
 def cmd_calibrate(args) -> int:
     from .calibrate import calibrate, write_calibration
     from .io import read_records
@@ -162,7 +175,7 @@ def cmd_calibrate(args) -> int:
     p = plan(scene, args.solver, resolution=args.resolution, precision=args.precision)
     fit = calibrate(scene, args.solver, records, args.param, start=_parse_pairs(args.start, "--start"), plan=p,
                     optimizer=args.optimizer, max_iter=args.max_iter, window=window,
-                    progress=not args.quiet)
+                    progress=not args.quiet, checkpoint=_checkpoint_arg(args.checkpoint))
     path = write_calibration(fit, Path(args.out) / f"{scene.name}-calibration.h5")
     print(f"wrote {path}")
     print(f"stopped: {fit.stopped} after {fit.iterations} iterations, loss {fit.loss:.6g} cm^2, {fit.wall_s:.1f} s")
@@ -305,6 +318,9 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--resolution", choices=sorted(PRESETS))
     k.add_argument("--precision", choices=("float32", "float64"), default="float64")
     k.add_argument("--t-end", type=float, help="duration [s]")
+    k.add_argument("--checkpoint", default="planned",
+                   help="reverse mode's checkpointing: planned (default: the interval planned from measured "
+                        "memory, two extra compiles), auto, outputs, nested, or a number of steps")
     k.add_argument("--out", default="results", help="output folder (default: results)")
     k.add_argument("--quiet", action="store_true")
     k.set_defaults(func=cmd_calibrate)

@@ -83,6 +83,9 @@ def test_sweep_and_calibrate_commands_refuse_bad_input(tmp_path, capsys):
     rec.write_text("time,0.4,0.85\n0,0,0\n0.1,0.001,0\n")
     assert main(["calibrate", "L10H10P3", "--param", "alpha", "--records", str(rec), "--out", str(tmp_path)]) == 1
     assert "sph solver" in capsys.readouterr().err
+    assert main(["calibrate", "L10H10P3", "--param", "mu", "--records", str(rec), "--checkpoint", "often",
+                 "--out", str(tmp_path)]) == 1
+    assert "--checkpoint = 'often'" in capsys.readouterr().err
     assert not list(tmp_path.glob("*.h5"))
 
 
