@@ -19,13 +19,14 @@ def speed_table(d) -> list[str]:
     rows = [f"Grid solver speed, Case II at the paper grid ({m['device']}, {m['cpu_count']} cores, "
             f"jax {m['jax']}, {m['date'][:10]}; `benchmarks/grid_speed.py`):", "",
             "| precision | grid | dt [s] | wall s / simulated s | compile [s] | CG its / step (3 solves) "
-            "| turbulence | advection | pressure + box | VOF | whole step [ms] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+            "| turbulence | connectivity | advection | pressure + box | VOF | whole step [ms] |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p, r in d["precisions"].items():
         s = r["stage_split_s"]
         rows.append(f"| {p} | {r['grid'][0]} x {r['grid'][1]} | {r['dt']:.2e} | {r['wall_s_per_simulated_s']:.0f} "
                     f"| {r['compile_s']:.1f} | {r['cg_iterations_per_step']['mean']:.1f} "
-                    + " ".join(f"| {1e3 * s[k]:.1f} ms" for k in ("turbulence", "momentum_advection",
-                                                                 "pressure_and_box", "vof"))
+                    + " ".join(f"| {1e3 * s[k]:.1f} ms" if k in s else "| -"
+                               for k in ("turbulence", "connectivity", "momentum_advection", "pressure_and_box", "vof"))
                     + f" | {1e3 * s['whole_step']:.1f} |")
     rows.append("")
     rows.append(f"float64 / float32 wall time: {d['ratio_float64_over_float32']:.2f}.")
