@@ -156,14 +156,13 @@ def rollout(solver, params, plan, state=None, checkpoint=True):
     state = solver.init(params) if state is None else state
     spo, n = plan.steps_per_output, plan.n_outputs
     scheme = checkpoint_scheme(state, n, checkpoint, spo)
-
-    def advance(s, steps):
-        return _advance(solver, s, params, steps), None
+    within = isinstance(scheme, int) and scheme < spo  # states saved every `scheme` steps inside an output
+    grouped = isinstance(scheme, int) and scheme >= spo  # states saved every scheme / spo outputs
 
     def frame(s, _):
-        if isinstance(scheme, int) and scheme < spo:  # saved every `scheme` steps within an output
+        if within:
             q, r = divmod(spo, scheme)
-            s, _ = lax.scan(jax.checkpoint(lambda c, x: advance(c, scheme)), s, None, length=q)
+            s, _ = lax.scan(jax.checkpoint(lambda c, _: (_advance(solver, c, params, scheme), None)), s, None, length=q)
             if r:
                 s = jax.checkpoint(lambda c: _advance(solver, c, params, r))(s)
         else:
@@ -172,21 +171,20 @@ def rollout(solver, params, plan, state=None, checkpoint=True):
 
     if scheme == "nested":
         frame = jax.checkpoint(frame)
-    group = scheme // spo if isinstance(scheme, int) and scheme >= spo else (
-        max(1, int(round(math.sqrt(n)))) if scheme == "nested" else n)
+    group = scheme // spo if grouped else max(1, int(round(math.sqrt(n)))) if scheme == "nested" else n
     n_groups, rest = divmod(n, group)
 
     def outputs(s, _):
         return lax.scan(frame, s, None, length=group)
 
-    if scheme == "nested" or (isinstance(scheme, int) and scheme >= spo):
+    if scheme == "nested" or grouped:
         outputs = jax.checkpoint(outputs)
     first = _record(solver, state, params)
     state, recs = lax.scan(outputs, state, None, length=n_groups)
     recs = jax.tree_util.tree_map(lambda a: a.reshape((n_groups * group,) + a.shape[2:]), recs)
     parts = [jax.tree_util.tree_map(lambda a: a[None], first), recs]
     if rest:
-        tail_frame = jax.checkpoint(frame) if isinstance(scheme, int) and scheme >= spo else frame
+        tail_frame = jax.checkpoint(frame) if grouped else frame
         state, tail = lax.scan(tail_frame, state, None, length=rest)
         parts.append(tail)
     recs = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a), *parts)
