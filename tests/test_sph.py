@@ -327,6 +327,19 @@ def test_gauge_misfit_gradient_in_alpha_matches_finite_differences():
     assert abs(ad / fd - 1) < 0.02
 
 
+def test_reverse_mode_keeps_particle_arrays_not_pair_arrays_per_step():
+    """The pair sums are recomputed in the backward pass (forces.recomputed_in_reverse):
+    what a step keeps for reverse mode is of the order of one (water, list width) array,
+    not the ~60 pair-sized intermediates plain reverse mode keeps (measured here: 1.09
+    against 64 such arrays, float64)."""
+    from plungerjax.simulate import step_residual_bytes
+
+    scene = v.tank(0.6, 0.0, height=0.4, gauges=(0.15,), column=Column(0.1, 0.1))
+    solver, _, p0 = v.sph_setup(scene, 0.15)
+    pair_array = solver.n_water * solver.list_width * 8
+    assert step_residual_bytes(solver, p0) <= 2 * pair_array
+
+
 # -- the paper's cases, both box modes -------------------------------------------------------
 _DYNAMIC = {}
 T_END = {"L10H10M3": 0.45, "L10H10P3": 0.45, "L10H18P3": 0.9}  # past each coarse stop time

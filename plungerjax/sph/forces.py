@@ -37,11 +37,20 @@ carried boundary candidates it almost never has.
   forces only, water slipped past the corner between the two faces' ranges and met a
   face from behind (measured: Case II blew up at t = 0.49 s, coarse).
 
+Reverse mode: each pass is rematerialised (`recomputed_in_reverse`, jax.checkpoint): its
+backward recomputes the pair geometry from the particle arrays instead of keeping the
+pair-sized intermediates of every step (~50 of them: 21.5 MiB a step at Case II coarse,
+84 MiB at the paper spacing, float64). Measured there on 10 steps from t = 0.1 s, 2
+cores: gradient 133 -> 38 ms (coarse, forward 9-14 ms), 569 -> 180 ms (paper); the
+residuals saved per step 21.5 -> 0.40 MiB and 83.6 -> 1.6 MiB; forward unchanged. Writing
+and reading back those residuals, not the arithmetic, was the gradient's cost.
+
 The Tait EOS (gamma = 7): $P = B[(\rho/\rho_0)^\gamma - 1]$, $c = c_0 (\rho/\rho_0)^{(\gamma-1)/2}$.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import equinox as eqx
@@ -51,6 +60,8 @@ import jax.numpy as jnp
 from ..scene import RHO_WATER, G
 from .kernels import kernel
 from .particles import GAMMA
+
+recomputed_in_reverse = functools.partial(jax.checkpoint, static_argnums=(0,))  # (module docstring)
 
 ETA2 = 0.01  # eta^2 / h^2 in mu_ab (Eq. 16)
 BETA = 0.0  # the paper's beta
@@ -151,6 +162,7 @@ def _grad_factor(k: Constants, r2s, near):
     return jnp.where(near, dwdr / r, 0.0)  # grad_a W_ab = gw r_ab
 
 
+@recomputed_in_reverse
 def water_sums(k: Constants, alpha, x, z, u, w, rho, mass, index):
     """Momentum of water from water (Eq. 15 with Eq. 16): (a_x, a_z) without gravity."""
     j, dx, dz, r2s, near = _geometry(k, x, z, x, z, index, 2.0 * k.h)
@@ -165,6 +177,7 @@ def water_sums(k: Constants, alpha, x, z, u, w, rho, mass, index):
     return jnp.sum(coef * dx, axis=1), jnp.sum(coef * dz, axis=1)
 
 
+@recomputed_in_reverse
 def continuity(k: Constants, x, z, u, w, rho, mass, index):
     """Density rate (Eq. 13), plus delta-SPH diffusion when k.delta > 0 [kg m^-3 s^-1]."""
     j, dx, dz, r2s, near = _geometry(k, x, z, x, z, index, 2.0 * k.h)
@@ -196,6 +209,7 @@ def boundary_range(k: Constants) -> float:
     return math.sqrt(k.r0 * k.r0 + k.spacing * k.spacing)
 
 
+@recomputed_in_reverse
 def boundary_sums(k: Constants, bx, bz, bnx, bnz, bw, x, z, u, w, mass, index):
     """Repellent forces between boundary particles (bx, bz, normals, vertical velocity bw)
     and the water (sorted x, z, u, w; `index`: each boundary particle's water
