@@ -127,3 +127,35 @@ def test_a_trapped_bubble_rises_with_its_buoyancy_and_keeps_its_volume():
     assert rise > 0.01  # 2.0 cm in 0.1 s
     volume = np.asarray(obs.water_volume)
     assert abs(volume[-1] / volume[0] - 1) < 1e-9
+
+
+def test_vof_donor_slabs_differentiate_as_the_plain_formulas():
+    """`vof._donor_slabs` carries its partials into reverse mode (`vof.elementwise_partials`):
+    its gradient and its JVP equal those of the undecorated formulas op by op (float64,
+    mixed, full, empty and sliver cells, both flips, thin and thick slabs)."""
+    import jax
+
+    from plungerjax.rans import vof
+
+    rng = np.random.default_rng(3)
+    n = 400
+    F = np.concatenate([rng.uniform(0, 1, n - 4), [0.0, 1.0, 1e-12, 1 - 1e-12]])
+    args = [jnp.asarray(a) for a in (rng.normal(size=n), rng.normal(size=n), F, rng.uniform(0, 0.5, n),
+                                     rng.uniform(0, 0.5, n))]
+    weights = [jnp.asarray(rng.normal(size=n)) for _ in range(2)]
+    plain = vof._donor_slabs.fun
+
+    def misfit(fn, *a):
+        right, left = fn(*a)
+        return jnp.sum(weights[0] * right + weights[1] * left)
+
+    ours = jax.grad(lambda *a: misfit(vof._donor_slabs, *a), argnums=tuple(range(5)))(*args)
+    ref = jax.grad(lambda *a: misfit(plain, *a), argnums=tuple(range(5)))(*args)
+    for g, r in zip(ours, ref):
+        assert float(jnp.max(jnp.abs(r))) > 0
+        np.testing.assert_allclose(g, r, rtol=1e-12, atol=1e-12 * float(jnp.max(jnp.abs(r))))
+    tangents = [jnp.asarray(rng.normal(size=n)) for _ in range(5)]
+    t_ours = jax.jvp(vof._donor_slabs, args, tangents)[1]
+    t_ref = jax.jvp(plain, args, tangents)[1]
+    for a, b in zip(t_ours, t_ref):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)

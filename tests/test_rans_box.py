@@ -124,7 +124,8 @@ def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
     laminar, Coulomb friction so that the front face presses the wall from the start):
     reverse mode (checkpointed rollout) against central differences within 1%, and
     nonzero; over the fall (0.2 s, in CI) and over a window that includes the bottom
-    stop (0.45 s, slow: 190 s; measured -4.31806 against -4.31805).
+    stop (0.45 s, slow: 135 s). Measured 2026-12-16: -0.0412533 against -0.0412531 (0.2 s),
+    -8.55488 against -8.55488 (0.45 s).
 
     Not claimed here: d/d(start). The misfit is not smooth in the drop height at the
     scales a central difference needs (1e-6 to 1e-4 m give 32300, 15400, 24300 in Case II

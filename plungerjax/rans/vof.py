@@ -18,6 +18,7 @@ are clipped, and the clipped volume is reported apart.
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 from jax import lax
 
@@ -75,9 +76,9 @@ def youngs_normal(F, dx, dz):
     return -cx * dx, -cz * dz
 
 
-def _plic(F, dx, dz):
-    """(|m1|, |m2|, alpha, flip_x, flip_z) of each cell's interface in unit coordinates."""
-    n1, n2 = youngs_normal(F, dx, dz)
+def _plic_line(n1, n2, F):
+    """(|m1|, |m2|, alpha, flip_x) of the interface line of a cell with water fraction F
+    and Youngs normal (n1, n2) in cell units, in unit coordinates (elementwise)."""
     a1, a2 = jnp.abs(n1), jnp.abs(n2)
     # In full and empty cells the fluxes do not depend on the normal, and where F varies
     # by round-off its direction is noise with a derivative ~ 1 / |n| (1e13 and more):
@@ -89,7 +90,7 @@ def _plic(F, dx, dz):
     a2 = jnp.where(flat, 1.0, a2)  # no gradient: treat as a horizontal interface
     s = a1 + a2
     m1, m2 = a1 / s, a2 / s
-    return m1, m2, _alpha(m1, m2, F), n1 < 0, (n2 < 0) & ~flat
+    return m1, m2, _alpha(m1, m2, F), n1 < 0
 
 
 def _water_in_slab(m1, m2, alpha, flip, lo, hi):
@@ -106,6 +107,46 @@ def _water_in_slab(m1, m2, alpha, flip, lo, hi):
         return jnp.where(s > SLAB_MIN, s * _area(m1 * s_safe, m2, alpha), 0.0)
 
     return below(hi) - below(lo)
+
+
+def elementwise_partials(fn):
+    """fn, elementwise in its array arguments, with a JVP built from its partial
+    derivatives: d out = sum_i (d out / d x_i) d x_i, each partial one forward-mode pass
+    with a unit tangent (inputs with symbolic-zero tangents skipped). Reverse mode then
+    keeps the partials and its backward pass is a few products per cell. Differentiated
+    op by op, the where-chains of the PLIC formulas gave a backward of ~30 fused loops,
+    each re-reading ~140 arrays per cell: measured at Case II, paper grid, float32, one
+    step's gradient (with its recomputed forward) cost 255 ms against 28 ms forward, and
+    119 ms with the VOF's gradient cut off; with the partials, 137 ms. Same derivative
+    (forward-mode by construction; reverse mode to round-off)."""
+
+    @jax.custom_jvp
+    def f(*args):
+        return fn(*args)
+
+    def jvp(primals, tangents):
+        out = fn(*primals)
+        d_out = jax.tree_util.tree_map(jnp.zeros_like, out)
+        for i, t in enumerate(tangents):
+            if isinstance(t, jax.custom_derivatives.SymbolicZero):
+                continue
+            one = jnp.ones_like(primals[i])
+            _, partial = jax.jvp(lambda x, i=i: fn(*primals[:i], x, *primals[i + 1:]), (primals[i],), (one,))
+            d_out = jax.tree_util.tree_map(lambda d, p, t=t: d + p * t, d_out, partial)
+        return out, d_out
+
+    f.defjvp(jvp, symbolic_zeros=True)
+    return f
+
+
+@elementwise_partials
+def _donor_slabs(n1, n2, F, c_right, c_left):
+    """The water (fractions of the whole cell) in the slabs a donor cell gives through its
+    right face (thickness c_right of the cell) and its left face (c_left), from its PLIC
+    line: Youngs normal (n1, n2) in cell units, water fraction F (elementwise)."""
+    m1, m2, alpha, flip = _plic_line(n1, n2, F)
+    return (_water_in_slab(m1, m2, alpha, flip, 1 - c_right, 1.0),
+            _water_in_slab(m1, m2, alpha, flip, 0.0, c_left))
 
 
 def _relative(F, V):
@@ -128,7 +169,8 @@ def sweep(F, V, c_mask, vel, A, dt, h, dx, dz, axis):
     if axis == 1:
         out, last = sweep(F.T, V.T, c_mask.T, vel.T, A.T, dt, h, dz, dx, 0)
         return out.T, last
-    m1, m2, alpha, fx, _ = _plic(_relative(F, V), dx, dz)
+    Frel = _relative(F, V)
+    n1, n2 = youngs_normal(Frel, dx, dz)
     cfl = vel * dt / h  # (n+1, nz), signed fraction of a cell per step
     # the fluid leaving through a face, A |cfl| (cell volumes), as a slab of the donor's
     # open part: thickness A |cfl| / V of it, carrying V x (its water) -- so a cut cell
@@ -137,8 +179,8 @@ def sweep(F, V, c_mask, vel, A, dt, h, dx, dz, axis):
     Vd = jnp.maximum(V, V_MIN)
     c_right = jnp.clip(A[1:] * cfl[1:] / Vd, 0.0, 1.0)  # outflow through the right face of cell i
     c_left = jnp.clip(-A[:-1] * cfl[:-1] / Vd, 0.0, 1.0)  # outflow through the left face of cell i
-    out_right = V * _water_in_slab(m1, m2, alpha, fx, 1 - c_right, 1.0)
-    out_left = V * _water_in_slab(m1, m2, alpha, fx, 0.0, c_left)
+    slab_right, slab_left = _donor_slabs(n1, n2, Frel, c_right, c_left)
+    out_right, out_left = V * slab_right, V * slab_left
     # flux through each face, positive to +x, in cell-volume units
     flux = jnp.zeros_like(vel)
     flux = flux.at[1:].add(out_right).at[:-1].add(-out_left)
