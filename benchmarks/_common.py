@@ -32,7 +32,8 @@ def block(tree):
 
 
 def compile_and_time(fn, *args, repeats: int = 3) -> dict:
-    """Compile `fn` (jitted) for args apart, then time `repeats` calls: median and all."""
+    """Compile `fn` (jitted) for args apart, then time `repeats` calls: median and all, and
+    XLA's memory for the compiled program (`memory_bytes`)."""
     t0 = time.perf_counter()
     compiled = fn.lower(*args).compile()
     compile_s = time.perf_counter() - t0
@@ -41,7 +42,8 @@ def compile_and_time(fn, *args, repeats: int = 3) -> dict:
         t0 = time.perf_counter()
         out = block(compiled(*args))
         times.append(time.perf_counter() - t0)
-    return {"compile_s": compile_s, "median_s": statistics.median(times), "runs_s": times}, out
+    return {"compile_s": compile_s, "median_s": statistics.median(times), "runs_s": times,
+            "memory": memory_bytes(compiled)}, out
 
 
 def write(name: str, data: dict) -> Path:

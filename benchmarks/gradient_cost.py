@@ -13,19 +13,25 @@ the compiled gradient of a 2 s Case II run at the paper preset (float32, planned
 compiled, not run: scans make the program independent of the length, so this is the peak
 the 2 s gradient would need).
 
+With `--paper-ratio T` instead: the planned gradient's wall time over the forward run's at
+the paper preset (float32), from release over T s (one run each, compile apart), written to
+results/gradient_cost_paper.json.
+
     python benchmarks/gradient_cost.py [--t-end 0.12] [--repeats 3] [--solvers rans,sph] [--paper-memory]
+    python benchmarks/gradient_cost.py --paper-ratio 0.4
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import compile_and_time, memory_bytes, write  # noqa: E402
+from _common import RESULTS, compile_and_time, machine, memory_bytes, write  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
 from plungerjax.simulate import (  # noqa: E402
@@ -66,18 +72,18 @@ def one_solver(solver_name, resolution, precision, t_end, repeats) -> dict:
     planned = checkpoint_interval(solver, params, plan)
     fwd = jax.jit(lambda v: loss(v, "none"))
     t_fwd, _ = compile_and_time(fwd, x, repeats=repeats)
-    out = {"solver": solver_name, "param": name, "resolution": resolution, "precision": precision,
+    out = {"solver": solver_name, "date": machine()["date"], "param": name, "resolution": resolution, "precision": precision,
            "t_end": plan.n_steps * plan.dt, "steps": plan.n_steps, "outputs": plan.n_outputs,
            "steps_per_output": plan.steps_per_output, "state_bytes": S, "step_residual_bytes": R,
            "planned_interval": planned, "default_scheme": checkpoint_scheme(state, plan.n_outputs, True,
                                                                             plan.steps_per_output),
-           "forward": {**t_fwd, "memory": memory_bytes(fwd.lower(x).compile())}, "schemes": {}}
+           "forward": t_fwd, "schemes": {}}
     for scheme in SCHEMES:
         c = planned if scheme == "planned" else scheme
         grad = jax.jit(jax.grad(lambda v, c=c: loss(v, c)))
         t_grad, g = compile_and_time(grad, x, repeats=repeats)
-        mem = memory_bytes(grad.lower(x).compile())
-        out["schemes"][scheme] = {**t_grad, "memory": mem, "gradient": float(g), "checkpoint": c,
+        mem = t_grad["memory"]
+        out["schemes"][scheme] = {**t_grad, "gradient": float(g), "checkpoint": c,
                                   "over_forward": t_grad["median_s"] / t_fwd["median_s"]}
         if isinstance(c, int) or c == "outputs":
             b = plan.steps_per_output if c == "outputs" else c
@@ -98,7 +104,8 @@ def paper_memory(solver_name) -> dict:
     state = solver.init(params)
     S, R = state_bytes(state), step_residual_bytes(solver, params, state)
     b = checkpoint_interval(solver, params, plan)
-    out = {"solver": solver_name, "planned_interval": b, "steps": plan.n_steps, "outputs": plan.n_outputs,
+    out = {"solver": solver_name, "date": machine()["date"], "planned_interval": b, "steps": plan.n_steps,
+           "outputs": plan.n_outputs,
            "steps_per_output": plan.steps_per_output, "state_bytes": S, "step_residual_bytes": R,
            "estimated_bytes": gradient_memory(plan.n_steps, b, S, R) if isinstance(b, int) else None}
     compiled = jax.jit(jax.grad(lambda v: loss(v, b))).lower(x).compile()
@@ -106,6 +113,32 @@ def paper_memory(solver_name) -> dict:
     print(f"{solver_name} paper 2 s gradient (every {b} steps): {out['memory']['total'] / 2**30:.2f} GiB "
           f"(estimate {(out['estimated_bytes'] or 0) / 2**30:.2f})", flush=True)
     return out
+
+
+def paper_ratio(solver_name, t_end, repeats) -> dict:
+    """The planned gradient against the forward run at the paper preset (float32), Case
+    II from release over t_end, wall time (compile apart) in the same process."""
+    solver, plan, params, name, loss = _problem(solver_name, "paper", "float32", t_end)
+    x = jnp.asarray(getattr(params, name))
+    b = checkpoint_interval(solver, params, plan)
+    fwd = jax.jit(lambda v: loss(v, "none"))
+    t_fwd, _ = compile_and_time(fwd, x, repeats=repeats)
+    grad = jax.jit(jax.grad(lambda v: loss(v, b)))
+    t_grad, g = compile_and_time(grad, x, repeats=repeats)
+    out = {"solver": solver_name, "date": machine()["date"], "param": name, "t_end": plan.n_steps * plan.dt, "steps": plan.n_steps,
+           "planned_interval": b, "forward": t_fwd, "gradient": {**t_grad, "value": float(g)},
+           "over_forward": t_grad["median_s"] / t_fwd["median_s"], "memory": t_grad["memory"]}
+    print(f"{solver_name} paper float32 {out['t_end']:.2f} s: gradient {t_grad['median_s']:.1f} s = "
+          f"{out['over_forward']:.2f} x forward ({t_fwd['median_s']:.1f} s), every {b} steps, "
+          f"{out['memory']['total'] / 2**30:.2f} GiB", flush=True)
+    return out
+
+
+def _earlier(name: str, key: str) -> dict:
+    """The other solvers' entries of an earlier results file (a run of some solvers
+    replaces theirs only; each entry carries its own date)."""
+    path = RESULTS / f"{name}.json"
+    return json.loads(path.read_text()).get(key, {}) if path.exists() else {}
 
 
 def main() -> None:
@@ -116,11 +149,19 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--solvers", default="rans,sph")
     ap.add_argument("--paper-memory", action="store_true", help="also compile the 2 s paper-preset gradients")
+    ap.add_argument("--paper-ratio", type=float, default=0.0, metavar="T",
+                    help="only: time the planned gradient against the forward run at the paper preset over T s")
     a = ap.parse_args()
     solvers = a.solvers.split(",")
-    out = {"case": CASE, "solvers": {s: one_solver(s, a.resolution, a.precision, a.t_end, a.repeats) for s in solvers}}
+    if a.paper_ratio:  # its own file: the coarse study is not rerun
+        entries = {s: paper_ratio(s, a.paper_ratio, 1) for s in solvers}
+        write("gradient_cost_paper", {"case": CASE, "paper_ratio": {**_earlier("gradient_cost_paper", "paper_ratio"),
+                                                                     **entries}})
+        return
+    entries = {s: one_solver(s, a.resolution, a.precision, a.t_end, a.repeats) for s in solvers}
+    out = {"case": CASE, "solvers": {**_earlier("gradient_cost", "solvers"), **entries}}
     if a.paper_memory:
-        out["paper_2s"] = {s: paper_memory(s) for s in solvers}
+        out["paper_2s"] = {**_earlier("gradient_cost", "paper_2s"), **{s: paper_memory(s) for s in solvers}}
     write("gradient_cost", out)
 
 

@@ -235,6 +235,21 @@ def gradient_cost_table(d) -> list[str]:
     return rows
 
 
+def gradient_paper_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Gradient against forward run at the paper preset, float32, Case II from release ({m['cpu_count']} "
+            f"cores, {m['date'][:10]}; `benchmarks/gradient_cost.py --paper-ratio`), planned checkpoint interval, "
+            "one run each, compile apart:", "",
+            "| solver, d/d(param), window | steps | forward | gradient | gradient / forward | XLA memory |",
+            "|---|---|---|---|---|---|"]
+    for name, r in d["paper_ratio"].items():
+        rows.append(f"| {SOLVER_NAMES.get(name, name)}, d/d({r['param']}), {r['t_end']:.2f} s | {r['steps']} "
+                    f"(every {r['planned_interval']}) | {r['forward']['median_s']:.1f} s | "
+                    f"{r['gradient']['median_s']:.1f} s | {r['over_forward']:.2f}x | "
+                    f"{r['memory']['total'] / 2**20:.0f} MiB |")
+    return rows
+
+
 WP_LABELS = {"dam_break": "(a) dam break, front RMS error", "solitary": "(b) solitary A/h = 0.3, celerity error",
              "case_ii": "(c) Case II, gauge RMS / max eta", "still": "(d) still water, speed / sqrt(gh)"}
 
@@ -270,6 +285,7 @@ def tables() -> str:
                      ("sweep_speed", sweep_table), ("stability", stability_table),
                      ("physics_switches", physics_switches_table), ("roofline", roofline_table),
                      ("cost_growth", cost_growth_table), ("gradient_cost", gradient_cost_table),
+                     ("gradient_cost_paper", gradient_paper_table),
                      ("work_precision", work_precision_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
