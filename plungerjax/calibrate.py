@@ -15,8 +15,9 @@ Transformed space. Each parameter p in [lo, hi] is optimised as an unbounded u w
 p = lo (hi/lo)^sigmoid(u) (log-uniform: mu, alpha, positive and spanning decades) or
 p = lo + (hi - lo) sigmoid(u) (the offset, of either sign), so no step leaves the
 physical range. Optimisers: L-BFGS (`"lbfgs"`, the default: optax's `scale_by_lbfgs`
-direction with an Armijo backtracking line search, each trial one forward run; see
-`_iteration`), optax's Adam (`"adam"`, `learning_rate` in u), or any optax
+direction with an Armijo backtracking line search: the unit step with its gradient,
+which the next iteration reuses when the step is accepted, shorter ones forward runs only;
+see `_iteration`), optax's Adam (`"adam"`, `learning_rate` in u), or any optax
 `GradientTransformation`. Stops on the gradient norm in u
 (`gtol`), the relative loss change (`rtol`) or `max_iter`; one progress line per
 iteration.
@@ -220,7 +221,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     def loss_u(u):
         p = physical(u)
         obs = run(p)
-        return misfit(sim_time_j, obs.eta, target, p.get("offset", jnp.zeros((), dtype)))
+        return misfit(sim_time_j, obs.eta, target, p.get("offset", jnp.zeros((), dtype))), obs
 
     u = {n: to_unbounded(n, jnp.asarray(p0[n], dtype), bounds[n]) for n in names}
     opt = _optimizer(optimizer, learning_rate)
@@ -229,9 +230,9 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     history = {"loss": [], **{n: [] for n in names}, **{"grad_" + n: [] for n in names}}
     t0 = _time.perf_counter()
     show = sys.stderr.isatty() if progress is None else progress
-    stopped, prev, g0 = "max_iter", None, None
+    stopped, prev, g0, known = "max_iter", None, None, None
     for it in range(max_iter + 1):
-        value, grad = evaluate(u)
+        value, grad, obs = evaluate(u) if known is None else known
         p = {n: float(v) for n, v in physical(u).items()}
         g_phys = _physical_gradient(u, grad, names, bounds)
         if not np.isfinite(float(value)):
@@ -261,12 +262,10 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         if it == max_iter:
             break
         prev = float(value)
-        u, opt_state = step(u, opt_state, value, grad, it)
+        u, opt_state, known = step(u, opt_state, value, grad, it)
     wall = _time.perf_counter() - t0
     fitted = {n: history[n][-1] for n in names}
-    q = base.replace(**{n: jnp.asarray(fitted[n], dtype) for n in names if n != "offset"})
-    _, obs, _ = jax.jit(lambda q: rollout(sol, q, plan, checkpoint=False))(q)
-    result = Result.from_observations(obs, scene, plan, solver)
+    result = Result.from_observations(obs, scene, plan, solver)  # the run of the last evaluation, at `fitted`
     return Calibration(values=fitted, history={k: np.asarray(v) for k, v in history.items()},
                        gradient={n: history["grad_" + n][-1] for n in names}, result=result,
                        loss=history["loss"][-1], iterations=len(history["loss"]) - 1, wall_s=wall,
@@ -301,24 +300,29 @@ ARMIJO, BACKTRACKS = 1e-4, 8
 
 
 def _iteration(opt, loss_u, optimizer):
-    """(evaluate(u) -> (J, dJ/du), step(u, state, J, g, it) -> (u, state)).
+    """(evaluate(u) -> (J, dJ/du, observations), step(u, state, J, g, it) -> (u, state,
+    the new u's evaluation if the step made it, else None)).
 
     L-BFGS: optax's `scale_by_lbfgs` gives the direction d; the step u + s d is found by
-    Armijo backtracking on the host (s = 1, 1/2, ...), each trial one forward run. (optax's
+    Armijo backtracking on the host (s = 1, 1/2, ...). The unit step is tried with its
+    gradient: L-BFGS's unit step is usually accepted, and then the next iteration starts
+    from that evaluation (one gradient an iteration, no forward run; the forward run is
+    compiled only if a step is ever halved). Shorter trials are forward runs. (optax's
     `lbfgs` with its zoom line search traces the whole simulation and its gradient into
     the search loop: its update had not compiled after 3.5 min for a 180-step coarse grid
     run, against 60 s for the gradient alone.) Other optimisers: their own update."""
-    vg = jax.jit(jax.value_and_grad(loss_u))
-    value_only = jax.jit(loss_u)
+    vg = jax.jit(jax.value_and_grad(loss_u, has_aux=True))
+    value_only = jax.jit(lambda u: loss_u(u)[0])
     update = jax.jit(opt.update)
 
     def evaluate(u):
-        return vg(u)
+        (value, obs), grad = vg(u)
+        return value, grad, obs
 
     if optimizer != "lbfgs":
         def step(u, state, value, grad, it):
             updates, state = update(grad, state, u)
-            return optax.apply_updates(u, updates), state
+            return optax.apply_updates(u, updates), state, None
 
         return evaluate, step
 
@@ -333,13 +337,14 @@ def _iteration(opt, loss_u, optimizer):
             d = jax.tree_util.tree_map(lambda g: -g * FIRST_STEP / max(float(_tree_norm(grad)), 1e-30), grad)
             slope = float(sum(jnp.vdot(grad[k], d[k]) for k in d))
         s = 1.0
-        for _ in range(BACKTRACKS):
+        for k in range(BACKTRACKS):
             trial = jax.tree_util.tree_map(lambda a, b, s=s: a + s * b, u, d)
-            v = float(value_only(trial))
+            known = evaluate(trial) if k == 0 else None
+            v = float(known[0] if known else value_only(trial))
             if np.isfinite(v) and v <= float(value) + ARMIJO * s * slope:
-                return trial, state
+                return trial, state, known
             s *= 0.5
-        return trial, state
+        return trial, state, None
 
     return evaluate, step
 

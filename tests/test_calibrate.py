@@ -104,6 +104,9 @@ def _twin(solver, scene, param, truth, start, tmp_path=None, **kw):
             assert float(f[f"fit/{param}"][()]) == pytest.approx(fit.values[param])
             assert f["history/loss"].shape == f[f"history/grad_{param}"].shape == (fit.iterations + 1,)
             assert "run/gauges/eta" in f
+        # the fitted run is the last evaluation's own forward pass: the same as a plain run at the fitted value
+        plain = simulate(scene, solver, scene.params().replace(**{param: fit.values[param]}), plan, progress=False)
+        np.testing.assert_allclose(np.asarray(fit.result.gauges.eta), np.asarray(plain.gauges.eta), rtol=0, atol=1e-12)
     return fit
 
 
