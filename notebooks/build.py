@@ -111,6 +111,9 @@ Both models are run (or read) for the paper's three cases; the figure puts their
 records on one page and the table lines up the leading-wave heights, arrival times and
 stop times against what the paper reports."""
 
+COMPARE_CASES = '''
+cases = ("I", "II", "III")  # the paper's cases to compare'''
+
 COMPARE_RUNS = '''\
 import numpy as np
 import matplotlib
@@ -121,10 +124,11 @@ from plungerjax.paper import PAPER, case_numbers
 from plungerjax.scene import CASES
 
 runs = {key: [run_case(name, solver, resolution=resolution, t_end=t_end, frames=frames, out=results_dir)
-              for solver in ("rans", "sph")] for key, name in CASES.items()}'''
+              for solver in ("rans", "sph")] for key, name in CASES.items() if key in cases}'''
 
 COMPARE_FIGURE = '''\
-fig, axs = plt.subplots(2, 3, figsize=(13, 5.5), sharex=True, constrained_layout=True)
+fig, axs = plt.subplots(2, len(runs), figsize=(13 * len(runs) / 3, 5.5), sharex=True, constrained_layout=True,
+                        squeeze=False)
 for j, (key, results) in enumerate(runs.items()):
     for g in range(2):
         ax = axs[g, j]
@@ -163,7 +167,7 @@ per_case = "\\n\\n".join(f"Case {key} ({results[0].scene.name}):\\n\\n" + markdo
 def compare_notebook(discussion: str) -> nbformat.NotebookNode:
     return _notebook([
         new_markdown_cell(COMPARE_INTRO),
-        new_code_cell(PARAMETERS, metadata={"tags": ["parameters"]}),
+        new_code_cell(PARAMETERS + COMPARE_CASES, metadata={"tags": ["parameters"]}),
         new_code_cell(SETUP),
         new_code_cell(COMPARE_RUNS),
         new_markdown_cell("## Gauge records, grid (solid) and SPH (dashed)"),

@@ -4,7 +4,10 @@ XLA's persistent compilation cache is on for the session, in a fresh temporary f
 (removed at exit; nothing carries over between sessions): the run driver builds a new
 jitted chunk per `simulate` call, and tests and notebook kernels (which inherit the
 variable) compile the same chunks many times. Measured: a repeated coarse grid run
-17.7 s -> 2.9 s in one process, 20.7 s -> 8.3 s in a new one.
+17.7 s -> 2.9 s in one process, 20.7 s -> 8.3 s in a new one. Under pytest-xdist (the
+default, pyproject.toml) the controller makes the folder and each worker keeps its own
+subfolder of it: JAX's cache writes its entries in place without a lock (it locks only
+with eviction on), so a worker could read another's half-written entry.
 """
 
 import atexit
@@ -17,6 +20,9 @@ if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
     _CACHE = tempfile.mkdtemp(prefix="plungerjax-xla-cache-")
     os.environ["JAX_COMPILATION_CACHE_DIR"] = _CACHE
     atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
+if os.environ.get("PYTEST_XDIST_WORKER"):  # one folder per worker: JAX writes entries in place, unlocked
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = os.path.join(os.environ["JAX_COMPILATION_CACHE_DIR"],
+                                                           os.environ["PYTEST_XDIST_WORKER"])
 
 import jax  # noqa: E402
 import pytest

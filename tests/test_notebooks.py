@@ -1,14 +1,17 @@
 """Every notebook in notebooks/ runs at the coarse preset without an error (nbclient).
 
-The notebooks share one results folder, so the comparison notebook reads the runs the case
-notebooks wrote (as it does at the paper preset). CI's budget cuts the runs to 0.3 s
-(impact and the 0.2 s snapshot; the later panels say that no snapshot exists), the sweep
-to two members. The walkthrough's calibration is the grid twin of issue 6 as CI runs it
-(coarse, 0.2 s, at most 5 L-BFGS iterations; its last cell asserts the misfit falls by an
-order of magnitude and mu moves most of the way to the truth), so test_calibrate.py's copy
-of it is `slow`: one twin in CI, not two (~3 min each). The physics of the full runs is tested
-in test_rans_box.py, test_sph.py and test_calibrate.py, and the notebooks' paper-preset
-outputs are committed.
+The notebooks share one results folder (pytest-xdist keeps a file's tests on one worker:
+`--dist=loadfile`), so the comparison reads the runs the case notebooks wrote (as it does
+at the paper preset). CI's budget cuts the runs to 0.3 s (impact and the 0.2 s
+snapshot; the later panels say that no snapshot exists), the sweep to two members, and the
+cases to Case II: the three case notebooks are one template (build.py) with another case
+name, so Cases I and III are `slow` and the comparison is run for Case II alone. The
+walkthrough's calibration is the grid twin of issue 6 as CI runs it (coarse, 0.2 s, at most
+3 L-BFGS iterations, which reach mu within 2% of the truth; its last cell asserts the misfit
+falls by an order of magnitude and mu moves most of the way to the truth), so
+test_calibrate.py's copy of it is `slow`: one twin in CI, not two (~3 min each). The
+physics of the full runs is tested in test_rans_box.py, test_sph.py and test_calibrate.py,
+and the notebooks' paper-preset outputs are committed.
 """
 
 import importlib.util
@@ -23,7 +26,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 NB_DIR = ROOT / "notebooks"
 CI_PARAMS = {"resolution": "coarse", "t_end": 0.3, "frames": 0.05, "n_drops": 2, "calib_t_end": 0.2,
-             "calib_iterations": 5}
+             "calib_iterations": 3, "cases": ("II",)}
+CI_CASES = ("case_II",)  # the other case notebooks are `slow`
 
 
 def _build():
@@ -44,12 +48,17 @@ def test_committed_notebooks_are_the_built_ones():
         assert [c.source for c in committed.cells] == [c.source for c in nb.cells], name
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")  # one per worker; "module" would be rebuilt if a worker came back to this file
 def shared(tmp_path_factory):
     return tmp_path_factory.mktemp("notebooks")
 
 
-@pytest.mark.parametrize("name", BUILD.NOTEBOOKS)
+def _param(name: str):
+    slow = name.startswith("case_") and name not in CI_CASES
+    return pytest.param(name, marks=[pytest.mark.slow] if slow else [])
+
+
+@pytest.mark.parametrize("name", [_param(n) for n in BUILD.NOTEBOOKS])
 def test_notebook_runs_at_the_coarse_preset(name, shared):
     nb = nbformat.read(NB_DIR / f"{name}.ipynb", as_version=4)
     params = dict(CI_PARAMS, results_dir=str(shared / "results"), figures_dir=str(shared / "figures"))
