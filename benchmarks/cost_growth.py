@@ -10,18 +10,23 @@ benchmarks, item 5).
    and temporaries, `compiled.memory_analysis()`). Fitted: time per step ~ N^p
    (least squares in log-log).
 2. Gradient length. d(gauge misfit)/d(mu) through the checkpointed rollout
-   (`simulate.rollout`, sqrt(n) segments) at the coarse grid, float64, over windows of
+   (`simulate.rollout`, its default scheme: one saved state per output, each output's
+   steps recomputed in the backward pass) at the coarse grid, float64, over windows of
    n_out records; wall time of the gradient over the forward rollout (same process) and
    XLA's memory for each; fitted exponents of both in the window length.
 3. Batch. A vmapped sweep over the drop height of B members (B = 1, 2, 4, 8), coarse grid
    and SPH, float32, a fixed window: wall time per member and memory per member.
 
-    python benchmarks/cost_growth.py [--repeats 3] [--quick]   # -> results/cost_growth.json, cost_growth.png
+    python benchmarks/cost_growth.py [--repeats 3] [--quick] [--parts size,gradient,batch]
+    # -> results/cost_growth.json, cost_growth.png; parts not rerun are kept from the last
+    # results file, each part with the date it was measured
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+from datetime import datetime, timezone
 
 import jax
 
@@ -156,13 +161,18 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="fewer, smaller points (a smoke test)")
     ap.add_argument("--fine", action="store_true", help="add the 0.71 x paper spacing point")
+    ap.add_argument("--parts", default="size,gradient,batch", help="comma list of the parts to rerun")
     a = ap.parse_args()
+    parts = set(a.parts.split(","))
+    if not parts <= {"size", "gradient", "batch"}:
+        ap.error(f"--parts: {a.parts!r}, expected a comma list of size, gradient, batch")
     factors = [2.0, 20 / 14] if a.quick else [2.0, 20 / 14, 1.0] + ([20 / 28] if a.fine else [])
     steps = 10 if a.quick else 40
     outs = [4, 8, 16] if a.quick else [5, 10, 20, 40]
     batches = [1, 2, 4] if a.quick else [1, 2, 4, 8]
-    out = {"case": CASE, "size": {}, "gradient": {}, "batch": {}}
-    for name in ("rans", "sph"):
+    out = _earlier(parts)
+    today = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    for name in ("rans", "sph") if "size" in parts else ():
         pts = []
         for f in factors:
             pts.append(size_point(name, f, steps, a.repeats))
@@ -172,21 +182,41 @@ def main():
                              "memory_exponent": fit_exponent(n, [p["memory"]["total"] for p in pts])}
         print(name, "time ~ N^{:.2f}, memory ~ N^{:.2f}".format(out["size"][name]["time_exponent"],
                                                         out["size"][name]["memory_exponent"]), flush=True)
-    g = []
-    for n_out in outs:
-        g.append(gradient_point(n_out, a.repeats))
-        print("gradient", n_out, g[-1]["gradient_over_forward"], g[-1]["gradient"]["memory"]["total"], flush=True)
-    steps_g = [p["steps"] for p in g]
-    out["gradient"] = {"points": g, "time_exponent": fit_exponent(steps_g, [p["gradient"]["median_s"] for p in g]),
-                       "memory_exponent": fit_exponent(steps_g, [p["gradient"]["memory"]["total"] for p in g]),
-                       "forward_memory_exponent": fit_exponent(steps_g, [p["forward"]["memory"]["total"] for p in g])}
-    for name in ("rans", "sph"):
+        out["size"][name]["date"] = today
+    if "gradient" in parts:
+        out["gradient"] = gradient_part(outs, a.repeats)
+        out["gradient"]["date"] = today
+    for name in ("rans", "sph") if "batch" in parts else ():
         b = batch_points(name, batches, 0.02 if a.quick else 0.05, a.repeats)
         out["batch"][name] = {"points": b, "per_member_ratio_largest_over_single":
-                              b[-1]["s_per_member"] / b[0]["s_per_member"]}
+                              b[-1]["s_per_member"] / b[0]["s_per_member"], "date": today}
         print("batch", name, [round(p["s_per_member"], 3) for p in b], flush=True)
     write("cost_growth", out)
     chart(out, RESULTS / "cost_growth.png")
+
+
+def _earlier(parts) -> dict:
+    """The last results file's parts that this run does not measure again."""
+    out = {"case": CASE, "size": {}, "gradient": {}, "batch": {}}
+    path = RESULTS / "cost_growth.json"
+    if path.exists():
+        old = json.loads(path.read_text())
+        for part in {"size", "gradient", "batch"} - parts:
+            out[part] = old.get(part, {})
+            for entry in (out[part].values() if part != "gradient" else [out[part]]):
+                entry.setdefault("date", old["machine"]["date"])
+    return out
+
+
+def gradient_part(outs, repeats) -> dict:
+    g = []
+    for n_out in outs:
+        g.append(gradient_point(n_out, repeats))
+        print("gradient", n_out, g[-1]["gradient_over_forward"], g[-1]["gradient"]["memory"]["total"], flush=True)
+    steps_g = [p["steps"] for p in g]
+    return {"points": g, "time_exponent": fit_exponent(steps_g, [p["gradient"]["median_s"] for p in g]),
+            "memory_exponent": fit_exponent(steps_g, [p["gradient"]["memory"]["total"] for p in g]),
+            "forward_memory_exponent": fit_exponent(steps_g, [p["forward"]["memory"]["total"] for p in g])}
 
 
 if __name__ == "__main__":

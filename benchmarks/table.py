@@ -184,24 +184,28 @@ def roofline_table(d) -> list[str]:
 
 def cost_growth_table(d) -> list[str]:
     m = d["machine"]
+
+    def when(entry) -> str:  # parts kept from an earlier run (cost_growth.py --parts) say when they were measured
+        date = entry.get("date", m["date"])[:10]
+        return "" if date == m["date"][:10] else f" (measured {date})"
     rows = [f"Cost growth, Case II ({m['cpu_count']} cores, {m['date'][:10]}; `benchmarks/cost_growth.py`):", "",
             "| what | sizes | time per step | memory (XLA) | exponents (time, memory) |", "|---|---|---|---|---|"]
     for name, r in d["size"].items():
         pts = r["points"]
-        rows.append(f"| {SOLVER_NAMES.get(name, name)}, float32, {pts[0]['unit']} | "
+        rows.append(f"| {SOLVER_NAMES.get(name, name)}, float32, {pts[0]['unit']}{when(r)} | "
                     + ", ".join(str(p["size"]) for p in pts) + " | "
                     + ", ".join(f"{1e3 * p['s_per_step']:.2f} ms" for p in pts) + " | "
                     + ", ".join(f"{p['memory']['total'] / 2**20:.1f} MiB" for p in pts)
                     + f" | N^{r['time_exponent']:.2f}, N^{r['memory_exponent']:.2f} |")
     g = d["gradient"]
-    rows.append("| grid gradient d/d(mu), coarse, float64, steps | " + ", ".join(str(p["steps"]) for p in g["points"])
+    rows.append(f"| grid gradient d/d(mu), coarse, float64, steps{when(g)} | " + ", ".join(str(p["steps"]) for p in g["points"])
                 + " | " + ", ".join(f"{p['gradient']['median_s']:.2f} s ({p['gradient_over_forward']:.1f}x fwd)"
                                     for p in g["points"])
                 + " | " + ", ".join(f"{p['gradient']['memory']['total'] / 2**20:.1f} MiB" for p in g["points"])
                 + f" | n^{g['time_exponent']:.2f}, n^{g['memory_exponent']:.2f} |")
     for name, b in d["batch"].items():
         pts = b["points"]
-        rows.append(f"| {SOLVER_NAMES.get(name, name)} vmap batch, coarse, float32 | "
+        rows.append(f"| {SOLVER_NAMES.get(name, name)} vmap batch, coarse, float32{when(b)} | "
                     + ", ".join(str(p["batch"]) for p in pts) + " | "
                     + ", ".join(f"{p['s_per_member']:.3f} s/member" for p in pts) + " | "
                     + ", ".join(f"{p['bytes_per_member'] / 2**20:.1f} MiB/member" for p in pts)
