@@ -46,6 +46,12 @@ def compile_and_time(fn, *args, repeats: int = 3) -> dict:
             "memory": memory_bytes(compiled)}, out
 
 
+def earlier(name: str) -> dict:
+    """The last benchmarks/results/<name>.json ({} if none): what a partial rerun keeps."""
+    path = RESULTS / f"{name}.json"
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
 def write(name: str, data: dict) -> Path:
     """Write benchmarks/results/<name>.json atomically (with the machine's description)."""
     path = RESULTS / f"{name}.json"

@@ -25,7 +25,6 @@ benchmarks, item 5).
 from __future__ import annotations
 
 import argparse
-import json
 from datetime import datetime, timezone
 
 import jax
@@ -34,7 +33,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, memory_bytes, save_figure, write
+from _common import RESULTS, compile_and_time, earlier, memory_bytes, save_figure, write
 from jax import lax
 
 import plungerjax as pj
@@ -198,9 +197,8 @@ def main():
 def _earlier(parts) -> dict:
     """The last results file's parts that this run does not measure again."""
     out = {"case": CASE, "size": {}, "gradient": {}, "batch": {}}
-    path = RESULTS / "cost_growth.json"
-    if path.exists():
-        old = json.loads(path.read_text())
+    old = earlier("cost_growth")
+    if old:
         for part in {"size", "gradient", "batch"} - parts:
             out[part] = old.get(part, {})
             for entry in (out[part].values() if part != "gradient" else [out[part]]):

@@ -24,14 +24,13 @@ results/gradient_cost_paper.json.
 from __future__ import annotations
 
 import argparse
-import json
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import RESULTS, compile_and_time, machine, memory_bytes, write  # noqa: E402
+from _common import compile_and_time, earlier, machine, memory_bytes, write  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
 from plungerjax.simulate import (  # noqa: E402
@@ -137,8 +136,7 @@ def paper_ratio(solver_name, t_end, repeats) -> dict:
 def _earlier(name: str, key: str) -> dict:
     """The other solvers' entries of an earlier results file (a run of some solvers
     replaces theirs only; each entry carries its own date)."""
-    path = RESULTS / f"{name}.json"
-    return json.loads(path.read_text()).get(key, {}) if path.exists() else {}
+    return earlier(name).get(key, {})
 
 
 def main() -> None:
