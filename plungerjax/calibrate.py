@@ -19,11 +19,18 @@ direction with an Armijo backtracking line search: the unit step with its gradie
 which the next iteration reuses when the step is accepted, shorter ones forward runs only;
 see `_iteration`), optax's Adam (`"adam"`, `learning_rate` in u), or any optax
 `GradientTransformation`. Stops on the gradient norm in u
-(`gtol`), the relative loss change (`rtol`) or `max_iter`; one progress line per
-iteration.
+(`gtol`), the relative loss change (`rtol`), `max_iter`, or a line search that finds no
+decrease ("line_search"); one progress line per iteration.
 
-The gradient is reverse mode through the checkpointed rollout (simulate.py). Without a
-path from a parameter to the gauges (mu with a prescribed box or no friction model,
+The gradient is reverse mode through the checkpointed rollout (simulate.py), the exact
+local derivative (`gradient="reverse"`). Where the flow is chaotic at the particle scale
+(SPH beyond a window's predictability horizon: calibrate/landscape.py measures it) that
+derivative grows exponentially with the window and no longer shows the loss's trend;
+`gradient="central"` then minimises the box-filtered misfit
+J_h(p) = (1/2h) int_{p-h}^{p+h} J, whose derivative is exactly the central difference
+(J(p + h) - J(p - h)) / 2h: two forward runs a parameter, h a relative half-width
+(`smoothing`) in each parameter (absolute, in seconds, for the offset), the value the
+mean of the runs (J_h to O(h^2)). Without a path from a parameter to the gauges (mu with a prescribed box or no friction model,
 alpha on the grid) the call fails before any work, naming the parameter.
 """
 
@@ -84,12 +91,18 @@ def interpolate_records(target: Target, t) -> jax.Array:
     return jax.vmap(lambda col: jnp.interp(t, target.time, col), in_axes=1, out_axes=1)(target.eta)
 
 
+def weighted_residuals(sim_time, sim_eta, target: Target, offset) -> jax.Array:
+    """The misfit's residuals [m], (n_out + 1, n_g): eta - r inside the window, each gauge
+    scaled by sqrt(w_g / mean w), so that their sum of squares is n_window n_g J (J in m^2)."""
+    rec = interpolate_records(target, sim_time + offset)
+    scale = jnp.sqrt(target.weights / jnp.mean(target.weights))
+    return (sim_eta - rec) * scale[None, :] * target.mask[:, None]
+
+
 def misfit(sim_time, sim_eta, target: Target, offset) -> jax.Array:
     """J in cm^2 (module docstring): weighted mean square gauge misfit over the window."""
-    rec = interpolate_records(target, sim_time + offset)
-    sq = (sim_eta - rec) ** 2 * target.mask[:, None]
-    per_gauge = sq.sum(axis=0) / target.mask.sum()
-    return jnp.sum(target.weights * per_gauge) / jnp.sum(target.weights) / LOSS_SCALE
+    r = weighted_residuals(sim_time, sim_eta, target, offset)
+    return jnp.sum(r * r) / (jnp.sum(target.mask) * r.shape[1]) / LOSS_SCALE
 
 
 def make_target(records, sim_time: np.ndarray, window, offset_bounds, weights=None, dtype=jnp.float64) -> Target:
@@ -122,7 +135,9 @@ class Calibration:
     """What `calibrate` returns. values: fitted {name: value}; history: per iteration
     {"loss", name, "grad_" + name} (gradients in the physical parameters, cm^2 per unit);
     gradient: the final gradient {name: dJ/dp}; result: the fitted run (a Result);
-    iterations, wall time [s], reason it stopped."""
+    iterations, wall time [s], reason it stopped ("gtol", "rtol", "max_iter" or
+    "line_search": no step along the last direction lowered J); with `uncertainty`, the standard errors
+    (`standard_errors`) and the noise they assume."""
 
     values: dict
     history: dict
@@ -133,6 +148,8 @@ class Calibration:
     wall_s: float
     stopped: str
     start: dict = field(default_factory=dict)
+    standard_error: dict | None = None  # {name: sigma} (`uncertainty`), in the parameters' units
+    noise: float | None = None  # [m] the record noise sigma the standard errors assume
 
 
 def canonical_params(names) -> list[str]:
@@ -165,19 +182,30 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
               bounds: dict | None = None, plan=None, optimizer="lbfgs", learning_rate: float = 0.3,
               max_iter: int = 30, gtol: float = 1e-4, rtol: float = 1e-9, window=None, weights=None,
               progress: bool | None = None, trajectory=None, base_params=None,
-              checkpoint=True) -> Calibration:
+              checkpoint=True, uncertainty: bool | float = False, gradient: str = "reverse",
+              smoothing: float = 0.1) -> Calibration:
     """Fit `params` of `scene` run by `solver` to gauge `records` (io.Records); see the
     module docstring. start: {name: initial value} (default: the scene's, offset 0);
     bounds: {name: (lo, hi)} (default BOUNDS); plan: default `plan(scene, solver)`.
     checkpoint: reverse mode's scheme (`simulate.checkpoint_scheme`), or "planned" for
     the interval `simulate.checkpoint_interval` plans from measured memory (two extra
-    compiles; what runs with many steps per output, SPH at the paper spacing, need)."""
+    compiles; what runs with many steps per output, SPH at the paper spacing, need).
+    uncertainty: also the fitted parameters' standard errors (`standard_errors`), for a
+    record noise of `uncertainty` metres, or (True) the fit's residual RMS; one more
+    compile (forward mode through the run; with `gradient="central"`, the Jacobian by
+    central differences of the same half-widths).
+    gradient: "reverse" (the exact derivative) or "central" (the box-filtered misfit's, of
+    relative half-width `smoothing`; offset: `smoothing` x 0.01 s; module docstring)."""
     from .io import Result
     from .plan import plan as make_plan
     from .simulate import checkpoint_interval, rollout
     from .solver import get_solver
 
     names = canonical_params(params)
+    if gradient not in ("reverse", "central"):
+        raise SceneError("gradient", gradient, "'reverse' (exact) or 'central' (box-filtered misfit)")
+    if not 0 < smoothing < 0.5:
+        raise SceneError("smoothing", smoothing, "0 < h < 0.5 (relative half-width)")
     plan = make_plan(scene, solver) if plan is None else plan
     check_gradient_paths(names, solver, plan, scene)
     if plan.precision == "float64" and not jax.config.jax_enable_x64:
@@ -218,15 +246,21 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         _, obs, _ = rollout(sol, q, plan, checkpoint=checkpoint)
         return obs
 
+    def offset_of(p):
+        return p.get("offset", jnp.zeros((), dtype))
+
     def loss_u(u):
         p = physical(u)
         obs = run(p)
-        return misfit(sim_time_j, obs.eta, target, p.get("offset", jnp.zeros((), dtype))), obs
+        return misfit(sim_time_j, obs.eta, target, offset_of(p)), obs
 
     u = {n: to_unbounded(n, jnp.asarray(p0[n], dtype), bounds[n]) for n in names}
     opt = _optimizer(optimizer, learning_rate)
     opt_state = opt.init(u)
-    evaluate, step = _iteration(opt, loss_u, optimizer)
+    def half_widths(u):  # [u] the half-width h of each parameter, mapped to the optimiser's space
+        return {n: _half_width(n, u[n], bounds[n], smoothing) for n in names}
+
+    evaluate, step = _iteration(opt, loss_u, optimizer, half_widths if gradient == "central" else None)
     history = {"loss": [], **{n: [] for n in names}, **{"grad_" + n: [] for n in names}}
     t0 = _time.perf_counter()
     show = sys.stderr.isatty() if progress is None else progress
@@ -262,14 +296,54 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         if it == max_iter:
             break
         prev = float(value)
-        u, opt_state, known = step(u, opt_state, value, grad, it)
-    wall = _time.perf_counter() - t0
+        trial, opt_state, known = step(u, opt_state, value, grad, it)
+        if trial is None:  # no step along the direction lowers J: the gradient is not its trend here
+            stopped = "line_search"
+            break
+        u = trial
     fitted = {n: history[n][-1] for n in names}
-    result = Result.from_observations(obs, scene, plan, solver)  # the run of the last evaluation, at `fitted`
+    if obs is None:  # central differences ran beside the fitted values, not at them
+        obs = jax.jit(run)(physical(u))
+    result = Result.from_observations(obs, scene, plan, solver)  # the run at `fitted`
+    stderr, noise = None, None
+    if uncertainty is not False:
+        def scaled_residuals(p):
+            return weighted_residuals(sim_time_j, run(p).eta, target, offset_of(p))
+
+        noise = None if uncertainty is True else float(uncertainty)
+        widths = None if gradient == "reverse" else {n: smoothing * (fitted[n] if LOG_SCALED[n] else 0.01)
+                                                     for n in names}
+        stderr, noise = standard_errors(scaled_residuals, physical(u), target, noise, widths)
+    wall = _time.perf_counter() - t0
     return Calibration(values=fitted, history={k: np.asarray(v) for k, v in history.items()},
                        gradient={n: history["grad_" + n][-1] for n in names}, result=result,
                        loss=history["loss"][-1], iterations=len(history["loss"]) - 1, wall_s=wall,
-                       stopped=stopped, start=p0)
+                       stopped=stopped, start=p0, standard_error=stderr, noise=noise)
+
+
+def standard_errors(residuals, p: dict, target: Target, noise: float | None = None,
+                    widths: dict | None = None) -> tuple[dict, float]:
+    """Gauss-Newton (Cramer-Rao) standard errors of fitted parameters p {name: value}:
+    Cov = sigma^2 (A^T A)^-1, A = d r / d p the Jacobian of the residuals r(p) (metres,
+    `weighted_residuals`) at p, by forward mode (one pass per parameter). sigma: the
+    records' noise [m]; None: the residual RMS with n - n_p degrees of freedom (n the
+    residuals inside the window). widths: {name: h} to take A by central differences of
+    half-width h instead (the Jacobian of the box-filtered residuals). Returns
+    ({name: sigma_name}, sigma). A parameter the records do not constrain has an error as
+    large as its range."""
+    if widths is None:
+        jac = jax.jit(jax.jacfwd(residuals))(p)
+    else:
+        r = jax.jit(residuals)
+        jac = {n: (r({**p, n: p[n] + h}) - r({**p, n: p[n] - h})) / (2 * h) for n, h in widths.items()}
+    names = list(p)
+    a = np.stack([np.asarray(jac[n], float).ravel() for n in names], axis=1)
+    n_res = int(np.asarray(target.mask).sum()) * int(np.count_nonzero(np.asarray(target.weights)))
+    if noise is None:
+        r = np.asarray(residuals(p), float).ravel()
+        noise = float(np.sqrt(np.sum(r**2) / max(n_res - len(names), 1)))
+    cov = noise**2 * np.linalg.pinv(a.T @ a)
+    return {n: float(np.sqrt(max(cov[i, i], 0.0))) for i, n in enumerate(names)}, noise
 
 
 def _tree_norm(tree) -> jax.Array:
@@ -299,25 +373,35 @@ FIRST_STEP = 0.5  # [u] length of L-BFGS's first step, before it has curvature p
 ARMIJO, BACKTRACKS = 1e-4, 8
 
 
-def _iteration(opt, loss_u, optimizer):
+def _iteration(opt, loss_u, optimizer, half_widths=None):
     """(evaluate(u) -> (J, dJ/du, observations), step(u, state, J, g, it) -> (u, state,
     the new u's evaluation if the step made it, else None)).
+
+    half_widths: None for reverse mode, else u -> {name: h_u}: J and dJ/du are those of
+    the box-filtered misfit (`_central`; no observations), every trial an evaluation.
 
     L-BFGS: optax's `scale_by_lbfgs` gives the direction d; the step u + s d is found by
     Armijo backtracking on the host (s = 1, 1/2, ...). The unit step is tried with its
     gradient: L-BFGS's unit step is usually accepted, and then the next iteration starts
     from that evaluation (one gradient an iteration, no forward run; the forward run is
-    compiled only if a step is ever halved). Shorter trials are forward runs. (optax's
+    compiled only if a step is ever halved). Shorter trials are forward runs; after
+    BACKTRACKS halvings without a decrease, step returns u = None (the fit stops with
+    "line_search": the direction, from a gradient that is not J's trend, e.g. SPH past its
+    predictability horizon, lowers J at no step length). (optax's
     `lbfgs` with its zoom line search traces the whole simulation and its gradient into
     the search loop: its update had not compiled after 3.5 min for a 180-step coarse grid
     run, against 60 s for the gradient alone.) Other optimisers: their own update."""
-    vg = jax.jit(jax.value_and_grad(loss_u, has_aux=True))
     value_only = jax.jit(lambda u: loss_u(u)[0])
     update = jax.jit(opt.update)
+    if half_widths is None:
+        vg = jax.jit(jax.value_and_grad(loss_u, has_aux=True))
 
-    def evaluate(u):
-        (value, obs), grad = vg(u)
-        return value, grad, obs
+        def evaluate(u):
+            (value, obs), grad = vg(u)
+            return value, grad, obs
+    else:
+        def evaluate(u):
+            return (*_central(value_only, u, half_widths(u)), None)
 
     if optimizer != "lbfgs":
         def step(u, state, value, grad, it):
@@ -339,18 +423,38 @@ def _iteration(opt, loss_u, optimizer):
         s = 1.0
         for k in range(BACKTRACKS):
             trial = jax.tree_util.tree_map(lambda a, b, s=s: a + s * b, u, d)
-            known = evaluate(trial) if k == 0 else None
+            known = evaluate(trial) if k == 0 or half_widths is not None else None
             v = float(known[0] if known else value_only(trial))
             if np.isfinite(v) and v <= float(value) + ARMIJO * s * slope:
                 return trial, state, known
             s *= 0.5
-        return trial, state, None
+        return None, state, None
 
     return evaluate, step
 
 
+def _central(value_only, u, widths):
+    """(J_h, dJ_h/du) from 2 runs a parameter: the central difference is the exact
+    derivative of the box-filtered J; the mean of the runs is J_h to O(h^2)."""
+    values, grad = [], {}
+    for n, h in widths.items():
+        plus, minus = (value_only({**u, n: u[n] + s * h}) for s in (1.0, -1.0))
+        grad[n] = (plus - minus) / (2 * h)
+        values += [plus, minus]
+    return sum(values) / len(values), grad
+
+
+def _half_width(name, u, bounds, smoothing) -> jax.Array:
+    """h in the optimiser's space u for a relative half-width `smoothing` of a log-scaled
+    parameter (of `smoothing` x 0.01 s for the offset)."""
+    dpdu = jax.grad(lambda v: to_physical(name, v, bounds))(u)
+    h_phys = smoothing * (to_physical(name, u, bounds) if LOG_SCALED[name] else 0.01)
+    return h_phys / dpdu
+
+
 def write_calibration(fit: Calibration, path):
-    """`/fit/<name>` (scalars), `/history/loss`, `/history/<name>`, `/history/grad_<name>`,
+    """`/fit/<name>` (scalars; attribute `standard_error` with `uncertainty`, and `/fit`'s
+    `noise_m`), `/history/loss`, `/history/<name>`, `/history/grad_<name>`,
     and the fitted run under `/run/...` (the results layout); atomic. Returns the path."""
     from pathlib import Path
 
@@ -364,6 +468,10 @@ def write_calibration(fit: Calibration, path):
         for n, v in fit.values.items():
             g.create_dataset(n, data=float(v))
             g.attrs[f"start_{n}"] = float(fit.start.get(n, float("nan")))
+            if fit.standard_error is not None:
+                g[n].attrs["standard_error"] = fit.standard_error[n]
+        if fit.noise is not None:
+            g.attrs["noise_m"] = fit.noise
         g.attrs.update(loss=fit.loss, iterations=fit.iterations, wall_s=fit.wall_s, stopped=fit.stopped)
         h = f.create_group("history")
         for k, v in fit.history.items():

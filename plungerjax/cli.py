@@ -175,10 +175,15 @@ def cmd_calibrate(args) -> int:
     p = plan(scene, args.solver, resolution=args.resolution, precision=args.precision)
     fit = calibrate(scene, args.solver, records, args.param, start=_parse_pairs(args.start, "--start"), plan=p,
                     optimizer=args.optimizer, max_iter=args.max_iter, window=window,
-                    progress=not args.quiet, checkpoint=_checkpoint_arg(args.checkpoint))
+                    progress=not args.quiet, checkpoint=_checkpoint_arg(args.checkpoint),
+                    uncertainty=False if args.noise is None else args.noise, gradient=args.gradient,
+                    smoothing=args.smoothing)
     path = write_calibration(fit, Path(args.out) / f"{scene.name}-calibration.h5")
     print(f"wrote {path}")
     print(f"stopped: {fit.stopped} after {fit.iterations} iterations, loss {fit.loss:.6g} cm^2, {fit.wall_s:.1f} s")
+    if fit.standard_error is not None:
+        print(f"standard errors for {fit.noise * 1e3:g} mm record noise: "
+              + ", ".join(f"{n} +- {e:.3g}" for n, e in fit.standard_error.items()))
     print(" ".join(f"{n}={v:.6g}" for n, v in fit.values.items()))
     return 0
 
@@ -321,6 +326,12 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--checkpoint", default="planned",
                    help="reverse mode's checkpointing: planned (default: the interval planned from measured "
                         "memory, two extra compiles), auto, outputs, nested, or a number of steps")
+    k.add_argument("--noise", type=float, metavar="SIGMA",
+                   help="also the fitted values' standard errors for records with SIGMA m of noise (one more compile)")
+    k.add_argument("--gradient", choices=("reverse", "central"), default="reverse",
+                   help="reverse: the exact derivative (default); central: of the misfit box-filtered over "
+                        "+-SMOOTHING (2 forward runs a parameter; for windows where SPH is chaotic)")
+    k.add_argument("--smoothing", type=float, default=0.1, help="relative half-width of --gradient central")
     k.add_argument("--out", default="results", help="output folder (default: results)")
     k.add_argument("--quiet", action="store_true")
     k.set_defaults(func=cmd_calibrate)

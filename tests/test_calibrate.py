@@ -1,11 +1,14 @@
 """Calibration (plungerjax/calibrate.py): transforms, the misfit, errors, coarse twins."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import plungerjax as pj
+from plungerjax import validation as v
 from plungerjax.calibrate import (
     BOUNDS,
     calibrate,
@@ -18,6 +21,7 @@ from plungerjax.calibrate import (
 )
 from plungerjax.errors import RecordError, SceneError
 from plungerjax.io import Records
+from plungerjax.scene import Column
 
 
 # -- pieces ------------------------------------------------------------------------------
@@ -50,6 +54,24 @@ def test_misfit_recovers_a_known_clock_offset_gradient():
     g = float(jax.grad(j)(0.0))
     fd = float(j(1e-4) - j(-1e-4)) / 2e-4
     assert g < 0 and abs(g / fd - 1) < 0.02
+
+
+def test_central_difference_is_the_derivative_of_the_box_filtered_misfit():
+    """gradient="central": (J(u + h) - J(u - h)) / 2h is exactly d/du of the filtered
+    J_h(u) = (1/2h) int J over [u - h, u + h]; the mean of the two values is J_h to O(h^2)."""
+    from plungerjax.calibrate import _central
+
+    h, a = 0.2, 0.3
+
+    def antiderivative(x):
+        return -jnp.cos(3 * x) / 3 + x**5 / 5  # of J = sin(3x) + x^4
+
+    def filtered(x):
+        return (antiderivative(x + h) - antiderivative(x - h)) / (2 * h)
+
+    value, grad = _central(lambda u: jnp.sin(3 * u["a"]) + u["a"] ** 4, {"a": jnp.asarray(a)}, {"a": h})
+    assert float(grad["a"]) == pytest.approx(float(jax.grad(filtered)(a)), rel=1e-12)
+    assert abs(float(value) - float(filtered(a))) <= h**2 / 3 * 12  # trapezoid error, |J''| <= 12 on [0.1, 0.5]
 
 
 def test_records_outside_the_window_and_bad_params_are_refused():
@@ -117,13 +139,45 @@ def test_grid_twin_recovers_friction(tmp_path):
     _twin("rans", _twin_scene(-0.03, 0.25, 0.2), "friction", 0.66, 0.2, tmp_path)
 
 
-@pytest.mark.slow  # open: beyond CI's budget and not yet converging (below)
-def test_sph_twin_recovers_alpha():
+def test_sph_twin_recovers_alpha_in_the_dam_break():
+    """SPH, dam break n^2 = 1 (10 x 10 cm column), gauge at 0.15 m, 0.15 s, coarse,
+    float64: records with alpha = 0.07, start at 0.02. In this window the misfit falls
+    monotonically towards the truth from both sides and reverse mode equals central
+    differences (calibrate/landscape.py); over 0.3 s the same flow is chaotic (below)."""
+    scene = v.tank(0.6, 0.0, height=0.4, gauges=(0.15,), column=Column(0.1, 0.1))
+    scene = scene.replace(run=dataclasses.replace(scene.run, t_end=0.15, resolution="coarse", precision="float64"))
+    fit = _twin("sph", scene, "alpha", 0.07, 0.02, uncertainty=1e-3)
+    # the standard error for 1 mm records is the Gauss-Newton bound sigma / |d eta / d alpha|,
+    # here with the derivative by central differences of two plain runs
+    from plungerjax.simulate import simulate
+
+    a, d, plan = fit.values["alpha"], 1e-5, pj.plan(scene, "sph")
+    up, down = (np.asarray(simulate(scene, "sph", scene.params().replace(alpha=a + s * d), plan,
+                                    progress=False).gauges.eta) for s in (1, -1))
+    expected = 1e-3 / np.sqrt(np.sum(((up - down) / (2 * d)) ** 2))
+    print(f"standard error of alpha for 1 mm records: {fit.standard_error['alpha']:.4g} (differences {expected:.4g})")
+    assert fit.noise == 1e-3
+    assert fit.standard_error["alpha"] == pytest.approx(expected, rel=0.01)
+
+
+def test_sph_twin_with_the_box_filtered_gradient(tmp_path):
+    """The same twin by gradient="central" (two forward runs an evaluation, no reverse
+    pass): the mode for windows where SPH is chaotic (calibrate/landscape.py; the paper-
+    spacing study is calibrate/twins.py --study sph-alpha-box --gradient central)."""
+    scene = v.tank(0.6, 0.0, height=0.4, gauges=(0.15,), column=Column(0.1, 0.1))
+    scene = scene.replace(run=dataclasses.replace(scene.run, t_end=0.15, resolution="coarse", precision="float64"))
+    _twin("sph", scene, "alpha", 0.07, 0.02, tmp_path, gradient="central", smoothing=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the box-impact window is past SPH's predictability horizon at the coarse "
+                   "spacing: the misfit is rough in alpha and its exact derivative not its trend (calibrate/landscape.py)")
+def test_sph_twin_recovers_alpha_through_the_box_impact():
     """SPH, aerial start, gauge at 0.2 m, 0.2 s: records with alpha = 0.07, start at 0.02.
 
-    Measured (2 cores, busy): 100 s to the first gradient, ~95 s an iteration; the loss
-    fell 0.00214 -> 0.00126 cm^2 in the first L-BFGS step (alpha 0.02 -> 0.040) but the
-    gradient there was 214x the first: over 2,340 steps the particle adjoint may be
-    dominated by the chaotic part. To check against central differences at alpha = 0.04
-    before this is claimed; the CI check of d/d(alpha) is tests/test_sph.py's dam break."""
+    Measured (calibrate/landscape.py, coarse, float64): the misfit is not monotone in
+    alpha (J(0.03) = 5.3e-4 < J(0.04) = 1.2e-3 cm^2), and at alpha = 0.02 reverse mode
+    gives -10.1 where central differences give -0.49 (step 1e-3), -0.56 (1e-4), +2.4
+    (1e-5): the derivative is exact but local, the loss's trend is hidden under the
+    splash's sensitivity. At alpha = 0.06 the two agree (-0.00495 / -0.00497)."""
     _twin("sph", _twin_scene(0.01, 0.2, 0.2, height=0.3), "alpha", 0.07, 0.02)

@@ -86,6 +86,9 @@ def test_sweep_and_calibrate_commands_refuse_bad_input(tmp_path, capsys):
     assert main(["calibrate", "L10H10P3", "--param", "mu", "--records", str(rec), "--checkpoint", "often",
                  "--out", str(tmp_path)]) == 1
     assert "--checkpoint = 'often'" in capsys.readouterr().err
+    assert main(["calibrate", "L10H10P3", "--param", "mu", "--records", str(rec), "--gradient", "central",
+                 "--smoothing", "0.7", "--out", str(tmp_path)]) == 1
+    assert "smoothing = 0.7" in capsys.readouterr().err
     assert not list(tmp_path.glob("*.h5"))
 
 
