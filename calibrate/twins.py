@@ -10,7 +10,13 @@ in `calibrate/results/summary.json` (fitted values, iterations, wall time, peak 
     python calibrate/twins.py --study sph-alpha          # alpha = 0.07 from 0.02
     python calibrate/twins.py --study sph-mu-alpha       # both, dynamic box
     python calibrate/twins.py --study cross              # SPH alpha, mu fitted to grid records (Case II)
-    options: --resolution paper|coarse  --t-end 2.0  --max-iter 30
+    python calibrate/twins.py --study sph-alpha-box --t-end 0.2 --gradient central   # landscape.py's box scene
+    options: --resolution paper|coarse  --t-end 2.0  --max-iter 30  --noise 0.001
+             --gradient reverse|central  --smoothing 0.1
+
+Each fit also reports the Gauss-Newton standard errors of its parameters for records
+with `--noise` metres of noise (default 1 mm, the noisy study's level): whether such
+records could pin the parameters down at all (`calibrate.standard_errors`).
 
 The paper preset runs for hours on 2 cores (a 2 s Case II grid gradient is several
 forward runs); --resolution coarse --t-end 0.6 gives a first look in minutes.
@@ -41,6 +47,8 @@ STUDIES = {
     "sph-alpha": dict(solver="sph", params=("alpha",), truth={"alpha": 0.07}, start={"alpha": 0.02}),
     "sph-mu-alpha": dict(solver="sph", params=("friction", "alpha"), truth={"friction": 0.66, "alpha": 0.07},
                          start={"friction": 0.2, "alpha": 0.02}),
+    "sph-alpha-box": dict(solver="sph", params=("alpha",), truth={"alpha": 0.07}, start={"alpha": 0.02},
+                          scene="sph-box"),
 }
 
 
@@ -54,9 +62,14 @@ def records_from(result, offset: float = 0.0, noise: float = 0.0, seed: int = 0)
                    x=result.gauges.x, source="twin")
 
 
-def run_study(name: str, resolution: str, t_end: float, max_iter: int) -> dict:
+def run_study(name: str, resolution: str, t_end: float, max_iter: int, noise: float = 0.001,
+              gradient: str = "reverse", smoothing: float = 0.1) -> dict:
     jax.config.update("jax_enable_x64", True)
     scene = pj.from_name("L10H10P3")
+    if "scene" in STUDIES.get(name, {}):
+        from landscape import study_scene  # calibrate/landscape.py, beside this script
+
+        scene = study_scene(STUDIES[name]["scene"], t_end, resolution)
     if name == "cross":
         plan_grid = pj.plan(scene, "rans", resolution=resolution, precision="float64", t_end=t_end)
         rec = records_from(simulate(scene, "rans", plan=plan_grid, progress=True))
@@ -70,14 +83,18 @@ def run_study(name: str, resolution: str, t_end: float, max_iter: int) -> dict:
     plan = pj.plan(scene, spec["solver"], resolution=resolution, precision="float64", t_end=t_end)
     t0 = time.perf_counter()
     fit = calibrate(scene, spec["solver"], rec, spec["params"], start=spec["start"], plan=plan,
-                    max_iter=max_iter, progress=True, checkpoint="planned")
+                    max_iter=max_iter, progress=True, checkpoint="planned", uncertainty=noise,
+                    gradient=gradient, smoothing=smoothing)
     wall = time.perf_counter() - t0
     RESULTS.mkdir(parents=True, exist_ok=True)
-    write_calibration(fit, RESULTS / f"{name}.h5")
-    plot_history(fit, RESULTS / f"{name}.png", truth=spec["truth"])
-    out = {"study": name, "resolution": resolution, "t_end": t_end, "fitted": fit.values, "truth": spec["truth"],
+    stem = f"{name}-{resolution}-{t_end:g}s" + ("-central" if gradient == "central" else "")
+    write_calibration(fit, RESULTS / f"{stem}.h5")
+    plot_history(fit, RESULTS / f"{stem}.png", truth=spec["truth"])
+    out = {"study": name, "resolution": resolution, "t_end": t_end, "gradient": gradient,
+           "smoothing": smoothing if gradient == "central" else None, "fitted": fit.values, "truth": spec["truth"],
            "start": spec["start"], "iterations": fit.iterations, "stopped": fit.stopped,
            "loss_first": float(fit.history["loss"][0]), "loss_last": fit.loss, "wall_s": wall,
+           "standard_error": fit.standard_error, "noise_m": fit.noise, "fit_wall_s": fit.wall_s,
            "peak_rss_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
     print(json.dumps(out, indent=1))
     return out
@@ -89,11 +106,14 @@ def main() -> None:
     ap.add_argument("--resolution", default="paper")
     ap.add_argument("--t-end", type=float, default=2.0)
     ap.add_argument("--max-iter", type=int, default=30)
+    ap.add_argument("--noise", type=float, default=0.001, help="record noise [m] the standard errors assume")
+    ap.add_argument("--gradient", choices=("reverse", "central"), default="reverse")
+    ap.add_argument("--smoothing", type=float, default=0.1)
     args = ap.parse_args()
-    out = run_study(args.study, args.resolution, args.t_end, args.max_iter)
+    out = run_study(args.study, args.resolution, args.t_end, args.max_iter, args.noise, args.gradient, args.smoothing)
     summary_path = RESULTS / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
-    summary[f"{args.study}-{args.resolution}-{args.t_end:g}s"] = out
+    summary[f"{args.study}-{args.resolution}-{args.t_end:g}s" + ("-central" if args.gradient == "central" else "")] = out
     with atomic_path(summary_path) as tmp:
         tmp.write_text(json.dumps(summary, indent=1) + "\n")
 

@@ -169,15 +169,16 @@ def test_sph_twin_with_the_box_filtered_gradient(tmp_path):
     _twin("sph", scene, "alpha", 0.07, 0.02, tmp_path, gradient="central", smoothing=0.05)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the box-impact window is past SPH's predictability horizon at the coarse "
-                   "spacing: the misfit is rough in alpha and its exact derivative not its trend (calibrate/landscape.py)")
+@pytest.mark.slow  # 71 s on one core; CI has the dam-break twins above
 def test_sph_twin_recovers_alpha_through_the_box_impact():
     """SPH, aerial start, gauge at 0.2 m, 0.2 s: records with alpha = 0.07, start at 0.02.
 
-    Measured (calibrate/landscape.py, coarse, float64): the misfit is not monotone in
-    alpha (J(0.03) = 5.3e-4 < J(0.04) = 1.2e-3 cm^2), and at alpha = 0.02 reverse mode
-    gives -10.1 where central differences give -0.49 (step 1e-3), -0.56 (1e-4), +2.4
-    (1e-5): the derivative is exact but local, the loss's trend is hidden under the
-    splash's sensitivity. At alpha = 0.06 the two agree (-0.00495 / -0.00497)."""
+    Past the predictability horizon (~0.14 s here, calibrate/landscape.py): the misfit is
+    not monotone in alpha (J(0.03) = 5.3e-4 < J(0.04) = 1.2e-3 cm^2) and at alpha = 0.02
+    reverse mode gives -10.1 where central differences give -0.49 (step 1e-3). Measured:
+    the fit still reaches 0.0699 in 4 iterations, because L-BFGS's secant step from
+    alpha = 0.0398 lands at 0.077, inside the truth's basin (about +-0.01 wide at this
+    spacing, where runs stay correlated). At the paper spacing the reverse gradient has
+    the wrong sign at 0.02 and the fit stops at its first line search; gradient="central"
+    recovers 0.0702 there (calibrate/twins.py --study sph-alpha-box)."""
     _twin("sph", _twin_scene(0.01, 0.2, 0.2, height=0.3), "alpha", 0.07, 0.02)
