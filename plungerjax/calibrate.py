@@ -29,9 +29,10 @@ derivative grows exponentially with the window and no longer shows the loss's tr
 `gradient="central"` then minimises the box-filtered misfit
 J_h(p) = (1/2h) int_{p-h}^{p+h} J, whose derivative is exactly the central difference
 (J(p + h) - J(p - h)) / 2h: two forward runs a parameter, h a relative half-width
-(`smoothing`) in each parameter (absolute, in seconds, for the offset), the value the
-mean of the runs (J_h to O(h^2)). Without a path from a parameter to the gauges (mu with a prescribed box or no friction model,
-alpha on the grid) the call fails before any work, naming the parameter.
+(`smoothing`, taken at the current point; for the offset `smoothing` x 0.01 s), and the
+loss reported the mean of the runs (J_h to O(h^2)). Without a path from a parameter to
+the gauges (mu with a prescribed box or no friction model, alpha on the grid) the call
+fails before any work, naming the parameter.
 """
 
 from __future__ import annotations
@@ -136,8 +137,9 @@ class Calibration:
     {"loss", name, "grad_" + name} (gradients in the physical parameters, cm^2 per unit);
     gradient: the final gradient {name: dJ/dp}; result: the fitted run (a Result);
     iterations, wall time [s], reason it stopped ("gtol", "rtol", "max_iter" or
-    "line_search": no step along the last direction lowered J); with `uncertainty`, the standard errors
-    (`standard_errors`) and the noise they assume."""
+    "line_search": no step along the last direction lowered J); with `uncertainty`, the
+    standard errors (`standard_errors`) and the noise they assume. With
+    gradient="central" the losses are those of the box-filtered misfit."""
 
     values: dict
     history: dict
@@ -257,6 +259,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     u = {n: to_unbounded(n, jnp.asarray(p0[n], dtype), bounds[n]) for n in names}
     opt = _optimizer(optimizer, learning_rate)
     opt_state = opt.init(u)
+
     def half_widths(u):  # [u] the half-width h of each parameter, mapped to the optimiser's space
         return {n: _half_width(n, u[n], bounds[n], smoothing) for n in names}
 
