@@ -62,7 +62,7 @@ def study_scene(name: str, t_end: float, resolution: str) -> pj.Scene:
 
 
 def landscape(name: str, t_end: float, resolution: str, truth: float = 0.07, derivatives: bool = True,
-              records: str = "sph") -> dict:
+              records: str = "sph", values=None) -> dict:
     """J over the study's parameter values (SPH alpha; "grid-case": the grid's friction mu,
     forward runs only). records: "sph" (a twin: records at the truth) or "rans" (the grid
     solver's gauges: the cross-model question, which alpha makes SPH's waves the grid's)."""
@@ -92,7 +92,9 @@ def landscape(name: str, t_end: float, resolution: str, truth: float = 0.07, der
         return calibrate_misfit(sim_time, gauge(alpha), target, 0.0)
 
     t0 = time.perf_counter()
-    values = MU_VALUES if grid else CROSS_VALUES if records == "rans" else VALUES
+    if values is None:
+        values = MU_VALUES if grid else CROSS_VALUES if records == "rans" else VALUES
+    values = tuple(sorted(set(values) | {truth}))
     J = [float(misfit(a)) for a in values]
     out = {"study": name, "records": "twin" if records == "sph" else "grid solver", "resolution": resolution, "t_end": t_end, "param": param,
            "truth": truth, "values": list(values), "J_cm2": J, "monotone": _monotone(values, J, truth),
@@ -156,9 +158,14 @@ def main() -> None:
     ap.add_argument("--forward-only", action="store_true", help="J over alpha only (no derivatives)")
     ap.add_argument("--records", choices=("sph", "rans"), default="sph",
                     help="sph: a twin (records at alpha = 0.07); rans: the grid solver's gauges (cross-model)")
+    ap.add_argument("--values", help="parameter values, comma separated (default: the study's)")
+    ap.add_argument("--tag", default="", help="suffix of the results entry")
     args = ap.parse_args()
-    out = landscape(args.study, args.t_end, args.resolution, derivatives=not args.forward_only, records=args.records)
-    key = f"{args.study}-{args.resolution}-{args.t_end:g}s" + ("-grid-records" if args.records == "rans" else "")
+    values = None if args.values is None else [float(x) for x in args.values.split(",")]
+    out = landscape(args.study, args.t_end, args.resolution, derivatives=not args.forward_only, records=args.records,
+                    values=values)
+    key = (f"{args.study}-{args.resolution}-{args.t_end:g}s" + ("-grid-records" if args.records == "rans" else "")
+           + (f"-{args.tag}" if args.tag else ""))
     RESULTS.mkdir(parents=True, exist_ok=True)
     plot(out, RESULTS / f"landscape-{key}.png")
     path = RESULTS / "landscape.json"

@@ -18,7 +18,9 @@ Each fit also reports the Gauss-Newton standard errors of its parameters for rec
 with `--noise` metres of noise (default 1 mm, the noisy study's level): whether such
 records could pin the parameters down at all (`calibrate.standard_errors`).
 
-The paper preset runs for hours on 2 cores (a 2 s Case II grid gradient is several
+Over 0.8 s at the paper preset the grid's gauges decorrelate in mu after the bottom stop
+(a local minimum at mu = 0.2-0.235; `landscape.py --study grid-case`): grid-mu there wants
+--t-end 0.4, where J(mu) is smooth. The paper preset runs for hours on 2 cores (a 2 s Case II grid gradient is several
 forward runs); --resolution coarse --t-end 0.6 gives a first look in minutes.
 """
 
