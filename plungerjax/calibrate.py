@@ -334,17 +334,17 @@ def standard_errors(residuals, p: dict, target: Target, noise: float | None = No
     half-width h instead (the Jacobian of the box-filtered residuals). Returns
     ({name: sigma_name}, sigma). A parameter the records do not constrain has an error as
     large as its range."""
+    r = jax.jit(residuals)  # one compile for every call below (unjitted, a run would go op by op)
     if widths is None:
         jac = jax.jit(jax.jacfwd(residuals))(p)
     else:
-        r = jax.jit(residuals)
         jac = {n: (r({**p, n: p[n] + h}) - r({**p, n: p[n] - h})) / (2 * h) for n, h in widths.items()}
     names = list(p)
     a = np.stack([np.asarray(jac[n], float).ravel() for n in names], axis=1)
     n_res = int(np.asarray(target.mask).sum()) * int(np.count_nonzero(np.asarray(target.weights)))
     if noise is None:
-        r = np.asarray(residuals(p), float).ravel()
-        noise = float(np.sqrt(np.sum(r**2) / max(n_res - len(names), 1)))
+        res = np.asarray(r(p), float).ravel()
+        noise = float(np.sqrt(np.sum(res**2) / max(n_res - len(names), 1)))
     cov = noise**2 * np.linalg.pinv(a.T @ a)
     return {n: float(np.sqrt(max(cov[i, i], 0.0))) for i, n in enumerate(names)}, noise
 

@@ -74,6 +74,28 @@ def test_central_difference_is_the_derivative_of_the_box_filtered_misfit():
     assert abs(float(value) - float(filtered(a))) <= h**2 / 3 * 12  # trapezoid error, |J''| <= 12 on [0.1, 0.5]
 
 
+def test_standard_errors_of_a_linear_fit_are_the_textbook_ones():
+    """Residuals linear in the parameters, r = a k + b - y: sigma^2 (A^T A)^-1 with sigma
+    the residual RMS over n - 2 degrees of freedom (noise=None), by both Jacobians."""
+    from plungerjax.calibrate import Target, standard_errors
+
+    t = jnp.linspace(0.0, 1.0, 11)
+    y = 2.0 * t + 1.0 + 0.01 * jnp.cos(7.0 * t)
+    target = Target(time=t, eta=y[:, None], weights=jnp.ones(1), mask=jnp.ones(11))
+
+    def residuals(p):
+        return (p["a"] * t + p["b"] - y)[:, None]
+
+    p = {"a": jnp.asarray(2.0), "b": jnp.asarray(1.0)}
+    design = np.stack([np.asarray(t), np.ones(11)], axis=1)
+    sigma = np.sqrt(np.sum(np.asarray(residuals(p)) ** 2) / 9)
+    expected = sigma * np.sqrt(np.diag(np.linalg.inv(design.T @ design)))
+    for widths in (None, {"a": 0.1, "b": 0.1}):
+        err, noise = standard_errors(residuals, p, target, None, widths)
+        assert noise == pytest.approx(sigma, rel=1e-12)
+        assert [err["a"], err["b"]] == pytest.approx(list(expected), rel=1e-9)
+
+
 def test_records_outside_the_window_and_bad_params_are_refused():
     t_sim = np.arange(0, 1.0001, 0.01)
     with pytest.raises(RecordError, match="no overlap"):
