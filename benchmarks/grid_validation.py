@@ -73,9 +73,10 @@ def main() -> None:
         grids = [(base[0] / 2**i, base[1] / 2**i) for i in range(3)]
         t0 = time.perf_counter()
         r = v.solitary_convergence(SHARED_DATA, grids)
+        order = min(r["orders_amplitude_rms_error"])
         out["cases"]["solitary_convergence"] = {"metrics": r, "claims": {
-            "orders_crest_error": {"value": min(r["orders_crest_error"]), "bound": 1.0, "kind": ">=",
-                                   "holds": min(r["orders_crest_error"]) >= 1.0}}, "wall_s": time.perf_counter() - t0}
+            "orders_amplitude_rms_error": {"value": order, "bound": 1.0, "kind": ">=", "holds": order >= 1.0}},
+            "wall_s": time.perf_counter() - t0}
         print(f"convergence: {r}", flush=True)
     _write(out, args)
 

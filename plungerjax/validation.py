@@ -127,6 +127,66 @@ def centroid_track(solver, plan, snaps, depth, level=0.5):
     return np.array(xs)
 
 
+def exact_solitary(eps, data_dir, depth=0.1):
+    """(eta(x, x0) [m], c [m/s]): the exact Euler solitary wave of A/h = eps (Clamond &
+    Dutykh, the ../shared/data table, tabulated at A/h = 0.1 ... 0.5 over |x| <= 10 h),
+    cubic (Catmull-Rom) between the table's points, an exponential tail fitted to its
+    last 20 points beyond; jnp-traceable."""
+    table = read_reference_csv(Path(data_dir) / "solitary_wave_profiles_exact.csv")
+    key = f"eta_A{eps:g}"
+    if key not in table:
+        raise ValueError(f"eps = {eps}: the exact profile table has A/h in "
+                         f"{sorted(k[5:] for k in table if k.startswith('eta_A'))}")
+    X, E = table["x_over_h"], table[key]
+    step, edge = X[1] - X[0], X[-1]
+    decay = -np.polyfit(X[-20:], np.log(E[-20:]), 1)[0]
+
+    def eta(x, x0=0.0):
+        s = (x - x0) / depth
+        r = jnp.clip((s - X[0]) / step, 1.0, len(X) - 2.0 - 1e-9)
+        i = jnp.floor(r).astype(int)
+        t = r - i
+        p0, p1, p2, p3 = (jnp.asarray(E)[i + k] for k in (-1, 0, 1, 2))
+        inner = p1 + 0.5 * t * (p2 - p0 + t * (2 * p0 - 5 * p1 + 4 * p2 - p3 + t * (3 * (p1 - p2) + p3 - p0)))
+        tail = E[-1] * jnp.exp(-decay * (jnp.abs(s) - edge))
+        return depth * jnp.where(jnp.abs(s) < edge - step, inner, tail)
+
+    return eta, exact_celerity(eps, data_dir, depth)
+
+
+def exact_solitary_start(solver, eps, data_dir, depth, crest_x):
+    """Make a grid solver start its solitary wave from the exact Euler wave (surface and
+    celerity; the potential flow under it as always) instead of Grimshaw's third order."""
+    eta, c = exact_solitary(eps, data_dir, depth)
+    solver.solitary_profile = lambda params: (lambda x: eta(x, crest_x), c)
+    return solver
+
+
+def amplitude_track(solver, plan, snaps, depth, shape):
+    """Per snapshot, the wave's amplitude and crest position: the least-squares fit of
+    a shape(x - x0) to the column elevations above half their maximum (shape: the
+    wave's profile over its amplitude; x0 searched within two cells of the highest
+    column, then within a tenth of a cell; a in closed form). A fit over the whole
+    upper half reads through the crest's cell-to-cell VOF noise, which a three-point
+    crest (`crest_track`) reads as +-1-2% of A."""
+    xc = np.asarray(solver.xc)
+    amps, xs = [], []
+    for k in sorted(snaps):
+        H = np.asarray(snaps[k]["F"]).sum(1) * plan.dz - depth
+        i = int(np.argmax(H))
+        m = H > 0.5 * H[i]
+        best = (xc[i], None)
+        for width in (2.0 * plan.dx, 0.1 * plan.dx):
+            x0 = best[0] + np.linspace(-width, width, 41)
+            S = np.asarray(shape(xc[m][None, :] - x0[:, None]))
+            a = (S @ H[m]) / np.sum(S * S, 1)
+            j = int(np.argmin(np.sum((H[m][None, :] - a[:, None] * S) ** 2, 1)))
+            best = (x0[j], a[j])
+        xs.append(best[0])
+        amps.append(best[1])
+    return np.array(sorted(snaps)) * plan.output_dt, np.array(xs), np.array(amps)
+
+
 def crest_track(solver, plan, snaps, depth):
     """Crest position and height from the column heights (parabola through the top 3)."""
     xs, hs = [], []
@@ -230,11 +290,15 @@ def solitary_scene(eps, flume, gauges, depth=0.1, crest=0.7) -> Scene:
 
 
 def solitary_run(eps, flume, gauges, t_end, resolution="coarse", precision="float64", depth=0.1, crest=0.7,
-                 every=2, **switches):
+                 every=2, exact_from=None, **switches):
+    """A solitary wave run; exact_from: the data folder to start from the exact wave
+    (`exact_solitary_start`), else Grimshaw's."""
     scene = solitary_scene(eps, flume, gauges, depth, crest)
     solver, plan, params = setup(scene, t_end, resolution, precision, chunk_outputs=20, **switches)
     plan = plan.replace(snapshot_outputs=tuple(range(0, plan.n_outputs + 1, every)))
     solver = get_solver("rans", solver.scene, plan)
+    if exact_from is not None:
+        solver = exact_solitary_start(solver, eps, exact_from, depth, crest)
     state, obs, snaps = run(solver, params, plan, progress=False)
     return solver, plan, obs, snaps
 
@@ -251,25 +315,36 @@ def solitary_flume(depths, depth=0.1):
 
 
 def solitary(eps, data_dir, resolution="coarse", depths=10.0, precision="float64", **switches) -> dict:
-    """A solitary wave of A/h = eps in a flat channel (Grimshaw start, potential flow
-    under it) travelling `depths` depths: celerity over the exact value - 1 (a line fit of
-    the path of the wave's upper-half centroid after 0.15 s), crest height at the end over the start, the loss per
-    10 depths, and the volume change (domain + outflow)."""
-    c_exact = exact_celerity(eps, data_dir)
+    """A solitary wave of A/h = eps in a flat channel, started from the exact Euler wave
+    (`exact_solitary_start`), travelling `depths` depths. Celerity over the exact value
+    - 1 (a line fit of the path of the wave's upper-half centroid after 0.15 s). The
+    amplitude a(t) from `amplitude_track` (the exact profile fitted to the upper half):
+    a at the end over a at the start (crest_ratio), the loss per 10 depths from it,
+    a at the end over A - 1 (crest_error), and the RMS of a(t)/A - 1 over the run
+    (amplitude_rms_error: the grid's wave breathes by up to 1-2% of A, period ~0.3 s,
+    so one sample's error depends on where in a breath the run ends). shape_error: the
+    RMS over |x - x0| < 4 h of the surface minus the exact wave at the fitted x0, over A,
+    at the end. And the volume change (domain + outflow)."""
     depth = 0.1
+    A = eps * depth
+    eta, c_exact = exact_solitary(eps, data_dir, depth)
     travel = depths * depth
     solver, plan, obs, snaps = solitary_run(eps, *solitary_flume(depths, depth), travel / c_exact + 0.1,
-                                            resolution, precision, **switches)
-    time, x, a = crest_track(solver, plan, snaps, depth)
+                                            resolution, precision, exact_from=data_dir, **switches)
+    time, x, a = amplitude_track(solver, plan, snaps, depth, lambda s: eta(s) / A)
     m = time > 0.15
     c = np.polyfit(time[m], centroid_track(solver, plan, snaps, depth)[m], 1)[0]
     travelled = (x[-1] - x[0]) / depth
     total = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics["outflow_volume"])
     crest = a[-1] / a[0]
+    xc = np.asarray(solver.xc)
+    H = np.asarray(snaps[max(snaps)]["F"]).sum(1) * plan.dz - depth
+    near = np.abs(xc - x[-1]) < 4 * depth
+    shape = np.sqrt(np.mean((H[near] - np.asarray(eta(xc[near], x[-1]))) ** 2)) / A
     return {"celerity_error": float(c / c_exact - 1), "crest_ratio": float(crest),
             "amplitude_loss_per_10_depths": float((1 - crest) * 10 / travelled), "travelled_depths": float(travelled),
-            "crest_error": float(a[-1] / (eps * depth) - 1),
-            "volume_change": float(total[-1] / total[0] - 1)}
+            "crest_error": float(a[-1] / A - 1), "amplitude_rms_error": float(np.sqrt(np.mean((a / A - 1) ** 2))),
+            "shape_error": float(shape), "volume_change": float(total[-1] / total[0] - 1)}
 
 
 def outlet_reflection(resolution="coarse", eps=0.3) -> dict:
@@ -292,15 +367,17 @@ def observed_order(spacings, errors) -> list:
 
 
 def solitary_convergence(data_dir, grids, eps=0.3, depths=5.0) -> dict:
-    """Grid convergence of the solitary wave's crest error (crest height after `depths`
-    depths over A, minus 1) over grids (dx, dz) refined by 2: errors and observed orders."""
+    """Grid convergence of the solitary wave (`solitary`, exact start) over grids (dx, dz)
+    refined by 2: the amplitude's RMS error over the run (the claim's error), the end
+    crest error, the shape and celerity errors, and the observed orders between
+    successive grids."""
     runs = [solitary(eps, data_dir, tuple(g), depths=depths) for g in grids]
     h = [g[1] for g in grids]
-    crest = [r["crest_error"] for r in runs]
-    loss = [r["crest_ratio"] - 1 for r in runs]
-    return {"grids": [list(g) for g in grids], "crest_errors": crest, "crest_losses": loss,
-            "celerity_errors": [r["celerity_error"] for r in runs],
-            "orders_crest_error": observed_order(h, crest), "orders_crest_loss": observed_order(h, loss)}
+    out = {"grids": [list(g) for g in grids]}
+    for key in ("amplitude_rms_error", "crest_error", "shape_error", "celerity_error"):
+        out[key + "s"] = [r[key] for r in runs]
+        out["orders_" + key] = observed_order(h, out[key + "s"])
+    return out
 
 
 # -- the particle solver ------------------------------------------------------------------

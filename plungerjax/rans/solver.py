@@ -102,8 +102,16 @@ class RansSolver:
         sol = w.solitary
         if sol is None:
             return fractions_below(lambda x: params.depth + 0.0 * x, self.x_edges, self.z_edges)
-        return fractions_below(lambda x: params.depth + solitary_surface(x, sol.amplitude, params.depth, sol.crest_x),
-                               self.x_edges, self.z_edges)
+        eta, _ = self.solitary_profile(params)
+        return fractions_below(lambda x: params.depth + eta(x), self.x_edges, self.z_edges)
+
+    def solitary_profile(self, params):
+        """(eta(x) [m], celerity [m/s]) of the scene's solitary wave: Grimshaw's third
+        order (waves.py). validation.exact_solitary_start replaces it with the exact
+        Euler wave for the convergence studies."""
+        sol = self.scene.water.solitary
+        return (lambda x: solitary_surface(x, sol.amplitude, params.depth, sol.crest_x),
+                solitary_celerity(sol.amplitude, params.depth))
 
     def init(self, params) -> RansState:
         dt = self.plan.dtype
@@ -138,10 +146,8 @@ class RansSolver:
         sol = self.scene.water.solitary
         if sol is None:
             return state
-        h, A = params.depth, sol.amplitude
-        c = solitary_celerity(A, h)
-        u, w = solitary_velocity(lambda x: solitary_surface(x, A, h, sol.crest_x), c, h,
-                                 self.nx, self.nz, self.dx, self.dz, state.F.dtype, self.tol)
+        eta, c = self.solitary_profile(params)
+        u, w = solitary_velocity(eta, c, params.depth, self.nx, self.nz, self.dx, self.dz, state.F.dtype, self.tol)
         u, w, phi, its = self.project(u, w, state.F, state.phi)
         return eqx.tree_at(lambda s: (s.u, s.w, s.phi), state, (u, w, phi))
 
