@@ -25,6 +25,15 @@ speeds the scene can produce, checked at run time by the driver's guards:
                                                     at L10H18P3's (1.20)
                   2 sqrt(g h_w) )                   dam-break front / long-wave scale,
                                                     h_w the highest water (depth, column)
+           the first two x max(1, rho_b / 1330)^0.75: a box denser than the paper's
+                                                    sinks faster and its stop squeezes a
+                                                    faster jet; measured (coarse grid, 0.8
+                                                    s, drops -3, +3, +10 cm; run at dt x 0.5,
+                                                    CFL scaled to dt x 1 without the factor):
+                                                    largest CFL 0.23-0.42 at 1330 kg/m^3,
+                                                    0.37-0.58 at 2000, 0.53-0.68 at 3000
+                                                    (guard 0.5); the factor (1.36, 1.84)
+                                                    brings them to <= 0.43 and <= 0.37
     grid:  dt <= C_cfl min(dx, dz) / u_max          advective CFL, C_cfl = 0.5
            dt <= 0.25 min(dx, dz)^2 / nu            molecular viscous limit
     SPH:   c0  = 10 u_max                           Mach <= 0.1 (PHYSICS.md, Tait EOS)
@@ -62,6 +71,7 @@ PRESETS = {
 SOLVERS = ("rans", "sph", "hydrostatic")
 CFL_GRID = 0.5
 SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
+PAPER_DENSITY, HEAVY_EXPONENT = 1330.0, 0.75  # box speeds grow with density above the paper's (docstring)
 DT_SCALE_MAX = 4.0  # the plan switch dt_scale multiplies the bounds' dt (stability studies go past 1)
 CFL_SPH = 0.2
 H_OVER_DP = 1.3  # SPH smoothing length over particle spacing (sph/solver.py: why)
@@ -180,9 +190,10 @@ def speed_bound(scene: Scene) -> float:
         water_top += w.solitary.amplitude
     u = 2.0 * math.sqrt(G * water_top)
     if scene.box is not None:
-        u = max(u, SPLASH * math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
+        heavy = max(1.0, scene.box.density / PAPER_DENSITY) ** HEAVY_EXPONENT
+        u = max(u, heavy * SPLASH * math.sqrt(2.0 * G * (w.depth + max(scene.box.start, 0.0))))
         impact = math.sqrt(2.0 * G * max(scene.box.start, 0.0))  # the box's speed when it meets the water
-        u = max(u, SPLASH * impact * (1.0 + scene.box.length / max(w.depth, 1e-3)))  # squeeze-out (docstring)
+        u = max(u, heavy * SPLASH * impact * (1.0 + scene.box.length / max(w.depth, 1e-3)))  # squeeze-out
     return u
 
 

@@ -154,6 +154,15 @@ def member_scenes(scene, values: dict) -> list:
     return out
 
 
+def with_densities(scenes: list, values: dict) -> list:
+    """The member scenes with their swept box density (a parameter, not geometry, but the
+    plan's speed bound grows with it: plan.speed_bound)."""
+    if "density" not in values:
+        return scenes
+    return [s if s.box is None else s.replace(box=dataclasses.replace(s.box, density=float(values["density"][i])))
+            for i, s in enumerate(scenes)]
+
+
 def _member_layouts(values: dict) -> tuple[list, np.ndarray]:
     """The distinct geometries (as member indices) and each member's index into them:
     SPH builds one particle layout per distinct geometry."""
@@ -290,7 +299,7 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
     if plan is None:
         from .plan import speed_bound
 
-        switches = {"u_max": max(speed_bound(s) for s in scenes), **(switches or {})}
+        switches = {"u_max": max(speed_bound(s) for s in with_densities(scenes, values)), **(switches or {})}
         plan = make_plan(env, solver, resolution=resolution, precision=precision, t_end=t_end, **switches)
     if plan.precision == "float64" and not jax.config.jax_enable_x64:
         jax.config.update("jax_enable_x64", True)

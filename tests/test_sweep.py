@@ -179,3 +179,21 @@ def test_loop_strategy_equals_vmap():
     b = sweep(scene, "hydrostatic", strategy="loop", **kw)
     np.testing.assert_allclose(np.asarray(b.result.body.z), np.asarray(a.result.body.z), rtol=0, atol=1e-12)
     assert b.n == 4
+
+
+def test_a_sweep_over_density_plans_for_its_heaviest_box():
+    """The speed bound grows with box density above the paper's 1330 kg/m^3
+    (plan.speed_bound; the stability map's 3000 kg/m^3 boxes broke the CFL guard at the
+    planned dt when it did not), and a density sweep's shared plan takes its heaviest
+    member's bound (density is a parameter, not geometry)."""
+    import dataclasses
+
+    from plungerjax.plan import speed_bound
+
+    scene = pj.from_name("L10H10P3")
+    heavy = scene.replace(box=dataclasses.replace(scene.box, density=3000.0))
+    light = scene.replace(box=dataclasses.replace(scene.box, density=500.0))
+    assert speed_bound(heavy) == pytest.approx(speed_bound(scene) * (3000 / 1330) ** 0.75)
+    assert speed_bound(light) == speed_bound(scene)
+    sw = sweep(scene, "hydrostatic", resolution="coarse", t_end=0.05, density=[500.0, 3000.0], progress=False)
+    assert sw.result.plan.u_max == pytest.approx(speed_bound(heavy))
