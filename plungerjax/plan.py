@@ -226,6 +226,34 @@ def _domain_length(scene: Scene, solver: str, outlet_buffer: float = OUTLET_BUFF
 BOX_FACE_TOLERANCE = 1e-6  # of a cell: L / dx this close to a whole number is whole
 
 
+def wall_to_wall_cells(scene: Scene, dx: float, dz: float, nz: int) -> int:
+    """Cells across a domain that reaches the flume's end wall (dx then L / n): the
+    nearest to L / dx whose multigrid hierarchy ends at a coarse grid small enough for
+    the dense solve (rans/pressure.py: an odd count cannot coarsen in x; measured, the dam
+    break at 1.41 x the paper spacing took 85 cells, ended at an 85 x 12 level, factored
+    densely every step, and ran 3.7x slower per simulated second than the finer paper
+    grid), and, with a box, puts its front on a cell face; L / dx rounded if none within
+    1/8 of it does."""
+    from .rans.pressure import COARSEST_CELLS, coarsening_factors
+
+    length = scene.flume.length
+    q = length / dx
+    n0 = max(2, round(q))
+
+    def fits(n):
+        mx, mz = n, nz
+        for cx, cz in coarsening_factors(n, nz, length / n, dz):
+            mx, mz = mx // cx, mz // cz
+        face = scene.box is None or abs(scene.box.length * n / length - round(scene.box.length * n / length)) \
+            <= BOX_FACE_TOLERANCE
+        return mx * mz <= COARSEST_CELLS and face
+
+    if fits(n0):
+        return n0
+    near = sorted(range(max(2, math.floor(q * 7 / 8)), math.ceil(q * 9 / 8) + 1), key=lambda n: (abs(n - q), -n))
+    return next((n for n in near if fits(n)), n0)
+
+
 def box_on_faces(length: float, dx: float, field: str = "dx") -> None:
     """The grid needs the box front on a cell face: L / dx a whole number of cells.
     Measured (benchmarks/work_precision.py, Case II against the paper grid): with the
@@ -300,10 +328,10 @@ def plan(
     else:
         dx, dz = sp["dx"], sp["dz"]
         nx = NX_MULTIPLE * math.ceil(length / dx / NX_MULTIPLE - 1e-9)
-        if nx * dx > scene.flume.length + 1e-12:  # the domain reaches the flume's end wall
-            nx = max(2, round(scene.flume.length / dx))
-            dx = scene.flume.length / nx
         nz = NZ_MULTIPLE * math.ceil(height / dz / NZ_MULTIPLE - 1e-9)
+        if nx * dx > scene.flume.length + 1e-12:  # the domain reaches the flume's end wall
+            nx = wall_to_wall_cells(scene, dx, dz, nz)
+            dx = scene.flume.length / nx
         length, height = nx * dx, nz * dz
         if scene.box is not None:
             box_on_faces(scene.box.length, dx)

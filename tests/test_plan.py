@@ -114,3 +114,26 @@ def test_the_grid_puts_the_box_front_on_a_cell_face():
     for L in (0.05, 0.10, 0.15):  # every Table 1 length at both presets
         for res in ("coarse", "paper"):
             pj.plan(pj.from_name(f"L{round(L * 100)}H10P3"), "rans", resolution=res)
+
+
+def test_a_closed_tank_gets_a_cell_count_multigrid_can_coarsen():
+    """A domain that reaches the end wall takes dx = L / n; n is the nearest to L / dx
+    whose multigrid hierarchy ends at a level the dense solve takes (<= COARSEST_CELLS):
+    the dam break at 1.41 x the paper spacing asked for 85.1 cells (odd: an 85 x 12
+    coarsest level, 3.7x slower than the finer paper grid) and now gets 86; spacings
+    that coarsen keep their count."""
+    from plungerjax import validation as v
+    from plungerjax.rans.pressure import COARSEST_CELLS, coarsening_factors
+
+    def planned(dx, dz):
+        scene, res = v.with_resolution(v.dam_break_scene(1), (dx, dz))
+        return pj.plan(scene, "rans", resolution=res, t_end=0.1)
+
+    p = planned(0.00705, 0.003525)
+    assert p.nx == 86 and p.dx == pytest.approx(0.6 / 86)
+    nx, nz = p.nx, p.nz
+    for cx, cz in coarsening_factors(p.nx, p.nz, p.dx, p.dz):
+        nx, nz = nx // cx, nz // cz
+    assert nx * nz <= COARSEST_CELLS
+    assert planned(0.005, 0.0025).nx == 120 and planned(0.01, 0.005).nx == 60
+
