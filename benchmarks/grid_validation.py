@@ -4,6 +4,12 @@ The same cases as tests/test_rans.py (plungerjax/validation.py), on the paper's 
 (dx = 5 mm, dz = 2.5 mm), each with its claim and whether it holds; plus the grid
 convergence of the solitary wave over three grids refined by 2. Float64.
 
+The dam breaks run twice: with the paper's free-slip walls in a 0.1 m column, and with
+the bed's law-of-the-wall shear (`bottom="smooth-wall"`) at Martin & Moyce's own scale
+(2.25 in). Free slip, the square column's front runs at Ritter's inviscid speed (dZ/dT
+1.91 over 1.9 < T < 3, Ritter 2, the data 1.4) as a film a few mm thick; the bed's
+friction slows that film (1.71).
+
     python benchmarks/grid_validation.py [--quick]     # -> benchmarks/results/grid_validation.json
 
 --quick runs the coarse preset instead (a smoke test of this script, minutes).
@@ -21,6 +27,9 @@ jax.config.update("jax_enable_x64", True)
 from _common import SHARED_DATA, holds, write  # noqa: E402
 
 from plungerjax import validation as v  # noqa: E402
+
+
+MM_COLUMN = 0.05715  # [m] Martin & Moyce's column width, 2.25 in (the data's; the cases above use 0.1 m)
 
 
 def claims(res: str) -> list:
@@ -48,6 +57,10 @@ def claims(res: str) -> list:
                                                             "shift_dT": (0.3, "abs<="),
                                                             "height_max_error": (0.05, "abs<"),
                                                             "connected_fraction": (0.999, ">")}),
+        *[(f"dam_break_n2-{n2} smooth-wall bed, a = 2.25 in",
+           lambda n2=n2: v.dam_break(n2, d, res, a=MM_COLUMN, bottom="smooth-wall"),
+           {"front_rms": (0.05 if res == "paper" else 0.10, "abs<"), "shift_dT": (0.3, "abs<="),
+            "height_max_error": (0.05, "abs<"), "connected_fraction": (0.999, ">")}) for n2 in (1, 2)],
     ]
 
 

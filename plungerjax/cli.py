@@ -57,6 +57,8 @@ def _switches(args) -> dict:
         sw["density_diffusion"] = args.density_diffusion
     if getattr(args, "trajectory", None):
         sw["box_motion"] = "prescribed"
+    if getattr(args, "bottom", None):
+        sw["bottom"] = args.bottom
     if getattr(args, "dt_scale", None) is not None:
         sw["dt_scale"] = args.dt_scale
     return sw
@@ -283,6 +285,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     r.add_argument("--trajectory", metavar="FILE",
                    help="SPH: prescribe the box motion from a time,z CSV or a results file's /body")
+    r.add_argument("--bottom", choices=("free-slip", "smooth-wall"),
+                   help="grid: the bed free-slip (default, the paper's) or with the law of the wall's shear")
     r.add_argument("--kernel", choices=("johnson", "wendland"), help="SPH kernel (default: the paper's johnson)")
     r.add_argument("--density-diffusion", type=float, metavar="DELTA",
                    help="SPH: delta-SPH coefficient (default 0, the paper's scheme; 0.1 typical)")

@@ -96,6 +96,8 @@ class Plan:
     stop_length:     gap below which the box counts as stopped (one cell height / dp).
     friction_model:  "excess" (default), "coulomb" or "none" (body.py).
     turbulence:      "k-epsilon" or "laminar" (grid).
+    bottom:          "free-slip" (the paper's) or "smooth-wall" (the bed's shear stress by the
+                     law of the wall; grid: rans/momentum.py).
     outlet:          "radiation" where the domain ends before the flume, else "wall".
     sph_kernel:      "johnson" (the paper's, Eqs. 17-18) or "wendland" (SPH).
     density_diffusion: delta-SPH coefficient (0: off, the paper's scheme; 0.1 typical).
@@ -124,6 +126,7 @@ class Plan:
     stop_length: float
     friction_model: str = "excess"
     turbulence: str = "k-epsilon"
+    bottom: str = "free-slip"
     outlet: str = "radiation"
     sph_kernel: str = "johnson"
     density_diffusion: float = 0.0
@@ -175,7 +178,8 @@ class Plan:
             lines.append(f"  physics         kernel: {self.sph_kernel}, density diffusion: {diffusion}, "
                          f"box: {self.box_motion}, friction: {self.friction_model}")
         else:
-            lines.append(f"  physics         turbulence: {self.turbulence}, friction: {self.friction_model}")
+            lines.append(f"  physics         turbulence: {self.turbulence}, friction: {self.friction_model}, "
+                         f"bottom: {self.bottom}")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -354,7 +358,7 @@ def plan(
         u_max=u_max, stop_length=stop_length, outlet=outlet, density_diffusion=0.0,
     )  # fmt: skip
     allowed = {"friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),
-               "outlet": ("radiation", "wall"), "chunk_outputs": None,
+               "bottom": ("free-slip", "smooth-wall"), "outlet": ("radiation", "wall"), "chunk_outputs": None,
                "sph_kernel": ("johnson", "wendland"), "density_diffusion": None,
                "box_motion": ("dynamic", "prescribed")}
     for key, value in switches.items():
@@ -363,6 +367,8 @@ def plan(
         if allowed[key] is not None and value not in allowed[key]:
             raise SceneError(key, value, f"one of {', '.join(allowed[key])}")
         fields[key] = value
+    if solver == "sph" and fields.get("bottom", "free-slip") != "free-slip":
+        raise SceneError("bottom", fields["bottom"], "free-slip for SPH (its walls are repellent lines, free slip)")
     if not 0 <= fields["density_diffusion"] <= 1:
         raise SceneError("density_diffusion", fields["density_diffusion"], "[0, 1] (delta-SPH; 0.1 typical)")
     if not 1 <= fields["chunk_outputs"]:

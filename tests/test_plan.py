@@ -137,3 +137,12 @@ def test_a_closed_tank_gets_a_cell_count_multigrid_can_coarsen():
     assert nx * nz <= COARSEST_CELLS
     assert planned(0.005, 0.0025).nx == 120 and planned(0.01, 0.005).nx == 60
 
+
+def test_the_bed_switch_is_a_grid_option():
+    scene = pj.from_name("L10H10P3")
+    assert pj.plan(scene, "rans", resolution="coarse").bottom == "free-slip"
+    assert pj.plan(scene, "rans", resolution="coarse", bottom="smooth-wall").bottom == "smooth-wall"
+    with pytest.raises(pj.SceneError, match="bottom = 'smooth-wall'.*free-slip for SPH"):
+        pj.plan(scene, "sph", resolution="coarse", bottom="smooth-wall")
+    with pytest.raises(pj.SceneError, match="bottom"):
+        pj.plan(scene, "rans", resolution="coarse", bottom="rough")

@@ -45,6 +45,17 @@ def test_dam_break_against_martin_moyce(shared_data, n2):
     assert abs(r["volume_change"]) < 1e-6
 
 
+def test_bed_friction_slows_the_dam_break_front_toward_martin_moyce(shared_data):
+    """Square column at Martin & Moyce's scale (a = 2.25 in), coarse: free slip, the front
+    runs ahead as a thin film (RMS 5.4%); the smooth-wall bed's shear slows it (3.7%,
+    within 10% coarse; paper grid in benchmarks/grid_validation.py)."""
+    free = v.dam_break(1, shared_data, "coarse", a=0.05715)
+    bed = v.dam_break(1, shared_data, "coarse", a=0.05715, bottom="smooth-wall")
+    print(f"\nfront RMS free slip {free['front_rms']:.4f}, smooth-wall bed {bed['front_rms']:.4f}")
+    assert bed["front_rms"] < 0.8 * free["front_rms"] and bed["front_rms"] < 0.10
+    assert bed["height_max_error"] < 0.05 and abs(bed["volume_change"]) < 1e-6
+
+
 # both slow (CI budget: 0.3 took 65 s of a 22-min CI on 2026-12-14); the paper-grid run of
 # benchmarks/grid_validation.py holds the same claims
 @pytest.mark.parametrize(("eps", "celerity_bound"), [pytest.param(0.1, 0.03, marks=pytest.mark.slow),
@@ -159,3 +170,29 @@ def test_vof_donor_slabs_differentiate_as_the_plain_formulas():
     t_ref = jax.jvp(plain, args, tangents)[1]
     for a, b in zip(t_ours, t_ref):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
+
+
+def test_bed_friction_follows_the_law_of_the_wall():
+    """momentum.friction_velocity inverts the smooth-wall log law (z+ from 30 to 3e4) and
+    the viscous sublayer (z+ < 11) to 1e-6, continuous where they meet; bed_drag is the
+    implicit rate u*^2 / (|u| h_w) with z = h_w / 2."""
+    import jax.numpy as jnp
+
+    from plungerjax.rans.momentum import KAPPA, WALL_E, bed_drag, friction_velocity
+
+    nu, z = 1e-6, 1e-3
+    us = jnp.geomspace(0.03, 30.0, 9)  # z+ = 30 ... 3e4
+    u = us / KAPPA * jnp.log(WALL_E * us * z / nu)
+    np.testing.assert_allclose(np.asarray(friction_velocity(u, z, nu)), np.asarray(us), rtol=1e-6)
+    lam = jnp.asarray([1e-4, 1e-3, 5e-3])  # u* z / nu = 0.1, 1, 5
+    np.testing.assert_allclose(np.asarray(friction_velocity(lam**2 * z / nu, z, nu)), np.asarray(lam), rtol=1e-9)
+    meet = 11.06 * nu / z
+    a, b = np.asarray(friction_velocity(jnp.asarray([meet**2 * z / nu * (1 - 1e-6), meet**2 * z / nu * (1 + 1e-6)]),
+                                        z, nu))
+    assert abs(b / a - 1) < 2e-3
+    F = jnp.asarray([1.0, 1.0, 0.4, 0.0])
+    r = np.asarray(bed_drag(jnp.full(5, 1.0), F, 0.005, nu))
+    h_w = np.maximum(np.array([1.0, 1.0, 0.7, 0.2, 0.0]), 0.02) * 0.005
+    expect = np.asarray(friction_velocity(jnp.ones(5), jnp.asarray(h_w / 2), nu)) ** 2 / h_w
+    np.testing.assert_allclose(r, expect, rtol=1e-12)
+    assert r[3] > r[2] > r[0]  # a thin film feels the bed most

@@ -16,7 +16,10 @@ so no new extrema appear at the steep fronts of an impact (the choice the issue 
 to justify: central differences oscillate there, first-order upwind smears the waves).
 
 Walls are free-slip: the normal velocity is 0 on a wall face, and the tangential
-velocity has zero normal gradient (mirror ghosts).
+velocity has zero normal gradient (mirror ghosts). The plan switch `bottom =
+"smooth-wall"` adds the bed's shear stress from the law of the wall (`bed_drag`), which
+the paper's free-slip walls leave out (for the dam break's thin front it is the missing
+physics: benchmarks/grid_validation.py).
 """
 
 from __future__ import annotations
@@ -74,3 +77,33 @@ def advection(u, w, dx, dz):
     adv_u = upwind_derivative(u, u, dx, 0) + upwind_derivative(u, w_at_u_faces(w), dz, 1)
     adv_w = upwind_derivative(w, u_at_w_faces(u), dx, 0) + upwind_derivative(w, w, dz, 1)
     return adv_u, adv_w
+
+
+KAPPA, WALL_E, Z_PLUS_SUBLAYER = 0.41, 9.0, 11.06  # smooth wall: u/u* = ln(E z+)/kappa above z+ = 11.06
+
+
+def friction_velocity(u, z, nu, iterations=6):
+    r"""u* of a smooth wall from the speed |u| at height z: the viscous sublayer
+    $|u| = u_*^2 z/\nu$ up to $z^+ = u_* z/\nu = 11.06$ (i.e. $|u| \le 11.06^2 \nu / z$),
+    the log law $|u|/u_* = \ln(E z^+)/\kappa$ above (Newton's method from the meeting
+    point's u*: the log law's |u|(u*) is convex, so the iterates stay above the root's
+    left and converge quadratically); the two meet continuously."""
+    speed = jnp.maximum(jnp.abs(u), 1e-12)
+    meet = Z_PLUS_SUBLAYER * nu / z  # u* where the laws meet
+    us = jnp.maximum(jnp.sqrt(nu * speed / z), meet)
+    for _ in range(iterations):
+        log = jnp.log(WALL_E * jnp.maximum(us, meet) * z / nu)
+        us = jnp.maximum(us - (us * log / KAPPA - speed) / ((log + 1.0) / KAPPA), meet)
+    return jnp.where(speed <= Z_PLUS_SUBLAYER * meet, jnp.sqrt(nu * speed / z), us)
+
+
+def bed_drag(u_bed, F_bed, dz, nu, film_min=0.02):
+    r"""Implicit bed friction on the bottom row of x-faces: the rate [s^-1] in
+    $u^{n+1} = u^* / (1 + \Delta t\, r)$, $r = \tau_b / (\rho |u| h_w)$, with $\tau_b/\rho = u_*^2$
+    (`friction_velocity`) taken at half the water's height in the bottom cell, $z = h_w/2$,
+    $h_w = F dz$ (F of the face: the mean of the cells beside it; at least `film_min` dz,
+    so a dry face gets a finite rate). A thin film feels the bed most."""
+    F_face = jnp.concatenate([F_bed[:1], 0.5 * (F_bed[1:] + F_bed[:-1]), F_bed[-1:]])
+    h_w = jnp.maximum(F_face, film_min) * dz
+    us = friction_velocity(u_bed, 0.5 * h_w, nu)
+    return us**2 / (jnp.maximum(jnp.abs(u_bed), 1e-12) * h_w)

@@ -37,7 +37,7 @@ from . import freesurface as fs
 from . import turbulence as turb
 from .box import BoxGrid
 from .initial import solitary_velocity
-from .momentum import advection
+from .momentum import advection, bed_drag
 from .pressure import solve
 from .turbulence import Coefficients
 from .vof import advect, fractions_below, merge_slivers, smoothstep
@@ -299,6 +299,8 @@ class RansSolver:
             adv_u, adv_w = advection(u0, w0, dx, dz)
             u = u0 + dt * (-adv_u + fx)
             w = w0 + dt * (-adv_w + fz - G * self.gravity_share(s.F, geometry[0], predicted[1]))
+            if self.plan.bottom == "smooth-wall":
+                u = u.at[:, 0].set(u[:, 0] / (1.0 + dt * bed_drag(u[:, 0], s.F[:, 0], dz, NU_WATER)))
             if self.plan.outlet == "radiation":
                 u = u.at[-1].set(self.radiate(s, params)[-1])
         with jax.named_scope("pressure"):
