@@ -142,6 +142,7 @@ def exact_solitary(eps, data_dir, depth=0.1):
     decay = -np.polyfit(X[-20:], np.log(E[-20:]), 1)[0]
 
     def eta(x, x0=0.0):
+        x = jnp.asarray(x)
         s = (x - x0) / depth
         r = jnp.clip((s - X[0]) / step, 1.0, len(X) - 2.0 - 1e-9)
         i = jnp.floor(r).astype(int)
@@ -149,9 +150,9 @@ def exact_solitary(eps, data_dir, depth=0.1):
         p0, p1, p2, p3 = (jnp.asarray(E)[i + k] for k in (-1, 0, 1, 2))
         inner = p1 + 0.5 * t * (p2 - p0 + t * (2 * p0 - 5 * p1 + 4 * p2 - p3 + t * (3 * (p1 - p2) + p3 - p0)))
         tail = E[-1] * jnp.exp(-decay * (jnp.abs(s) - edge))
-        return depth * jnp.where(jnp.abs(s) < edge - step, inner, tail)
+        return (depth * jnp.where(jnp.abs(s) < edge - step, inner, tail)).astype(x.dtype)
 
-    return eta, exact_celerity(eps, data_dir, depth)
+    return eta, float(exact_celerity(eps, data_dir, depth))  # weakly typed: a float32 run stays float32
 
 
 def exact_solitary_start(solver, eps, data_dir, depth, crest_x):
