@@ -28,7 +28,6 @@ from _common import SHARED_DATA, holds, write  # noqa: E402
 
 from plungerjax import validation as v  # noqa: E402
 
-
 MM_COLUMN = 0.05715  # [m] Martin & Moyce's column width, 2.25 in (the data's; the cases above use 0.1 m)
 
 

@@ -15,6 +15,14 @@ guard admits) and, for SPH, the Mach headroom 0.3 / max
 (|v| / c0) (not a dt limit: c0 is the plan's) and the density headroom.
 
     python benchmarks/stability.py [--quick] [--solvers rans,sph] [--resolutions coarse]
+        [--starts A,B] [--densities A,B] [--dt-scales A,B] [--t-end T]
+
+The committed maps: both solvers coarse over the full grid (grid dt x 1, 2, 3; SPH x 1-4,
+the plan admits dt_scale <= 4), and at the paper preset a corner subset (drops -3 and +10
+cm, densities 100 and 3000, dt x 1 and 2 / 1 and 4), each run one map at a time:
+`--solvers rans`, `--solvers sph --dt-scales 1,2,3,4`, `--resolutions paper --starts
+-0.03,0.1 --densities 100,3000 --dt-scales ...` (the maps of solvers and resolutions
+not rerun are kept).
 """
 
 from __future__ import annotations
@@ -48,25 +56,29 @@ def cause(message: str) -> str:
 
 
 def stability_map(solver: str, resolution: str, dt_scales, starts, densities, t_end: float) -> dict:
-    """One sweep over density per (dt_scale, start): each drop height keeps its own plan
-    (its speed bound sets dt, its height the domain), so dt_scale is the multiple of
-    that scene's planned dt."""
+    """One run per (dt_scale, start, density), each with its own plan (its speed bound,
+    which grows with density above 1330 kg/m^3, sets dt and, for SPH, c0; its height the
+    domain), so dt_scale is the multiple of that scene's planned dt. (A sweep over
+    density would share the heaviest member's plan: the lighter ones would run below
+    their own dt x dt_scale.) Each run is a one-member sweep, so a guard's stop is
+    recorded with its message instead of raised."""
     scene = pj.from_name("L10H10P3")
     rows = []
     for s in dt_scales:
         for z0 in starts:
-            t0 = time.perf_counter()
-            sw = sweep(scene.replace(box=dataclasses.replace(scene.box, start=z0)), solver, resolution=resolution,
-                       t_end=t_end, on_failure="mark", progress=False, switches={"dt_scale": s},
-                       density=list(densities))
-            wall = time.perf_counter() - t0
-            for i in range(sw.n):
-                why = sw.failed.get(i)
-                rows.append({"dt_scale": s, "start": z0, "density": float(sw.values["density"][i]), "ok": why is None,
+            for rho in densities:
+                t0 = time.perf_counter()
+                member = scene.replace(box=dataclasses.replace(scene.box, start=z0, density=rho))
+                sw = sweep(member, solver, resolution=resolution, t_end=t_end, on_failure="mark", progress=False,
+                           switches={"dt_scale": s}, density=[rho])
+                why = sw.failed.get(0)
+                rows.append({"dt_scale": s, "start": z0, "density": rho, "ok": why is None,
                              "cause": None if why is None else cause(why), "message": why, "dt": sw.result.plan.dt})
-            print(f"{solver} {resolution} dt x {s:g}, start {100 * z0:+.0f} cm: {sw.n - len(sw.failed)}/{sw.n} "
-                  f"complete, dt = {sw.result.plan.dt:.3g} s ({wall:.0f} s)", flush=True)
-    return {"solver": solver, "resolution": resolution, "t_end": t_end, "members": rows}
+                print(f"{solver} {resolution} dt x {s:g}, start {100 * z0:+.0f} cm, {rho:g} kg/m^3: "
+                      f"{'complete' if why is None else cause(why)}, dt = {sw.result.plan.dt:.3g} s "
+                      f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    return {"solver": solver, "resolution": resolution, "t_end": t_end, "dt_scales": list(dt_scales),
+            "starts": list(starts), "densities": list(densities), "members": rows}
 
 
 def table1_margins() -> dict:
@@ -123,6 +135,8 @@ def main() -> None:
     ap.add_argument("--chart-only", action="store_true", help="redraw the chart from stability.json")
     ap.add_argument("--starts", help=f"drop heights [m], comma list (default: {','.join(map(str, STARTS))})")
     ap.add_argument("--dt-scales", help=f"dt multiples, comma list (default: {','.join(map(str, DT_SCALES))})")
+    ap.add_argument("--densities", help=f"box densities [kg/m^3], comma list (default: "
+                                        f"{','.join(f'{d:g}' for d in DENSITIES)})")
     ap.add_argument("--solvers", default="rans,sph")
     ap.add_argument("--resolutions", default="coarse")
     ap.add_argument("--t-end", type=float, default=0.8, help="simulated time [s] (impact and stop: 0.8)")
@@ -135,6 +149,7 @@ def main() -> None:
         starts, densities, scales, t_end = (0.0, 0.10), (100.0, 3000.0), (1.0, 3.0), 0.3
     starts = [float(v) for v in args.starts.split(",")] if args.starts else starts
     scales = [float(v) for v in args.dt_scales.split(",")] if args.dt_scales else scales
+    densities = [float(v) for v in args.densities.split(",")] if args.densities else densities
     maps = [stability_map(s, r, scales, starts, densities, t_end)
             for s in args.solvers.split(",") for r in args.resolutions.split(",")]
     RESULTS.mkdir(parents=True, exist_ok=True)

@@ -132,13 +132,15 @@ def stability_table(d) -> list[str]:
     """The stability map's outcome per (solver, resolution, dt multiple) and the Table 1
     margins (benchmarks/stability.py)."""
     m = d["machine"]
-    rows = [f"Stability map, Case II with drop heights {', '.join(f'{100 * s:+.0f}' for s in d['starts'])} cm x box "
-            f"densities {', '.join(f'{v:g}' for v in d['densities'])} kg/m^3 ({m['cpu_count']} cores, "
+    starts = sorted({x["start"] for mp in d["maps"] for x in mp["members"]})
+    densities = sorted({x["density"] for mp in d["maps"] for x in mp["members"]})
+    rows = [f"Stability map, Case II with drop heights {', '.join(f'{100 * s:+.0f}' for s in starts)} cm x box "
+            f"densities {', '.join(f'{v:g}' for v in densities)} kg/m^3 (a map may run a subset; {m['cpu_count']} cores, "
             f"{m['date'][:10]}; `benchmarks/stability.py`): runs complete / run, and the guards that stopped the "
             "others:", "", "| solver | resolution | t_end [s] | dt x planned | complete | stopped by |",
             "|---|---|---|---|---|---|"]
     for mp in d["maps"]:
-        for s in d["dt_scales"]:
+        for s in sorted({x["dt_scale"] for x in mp["members"]}):  # each map its own multiples
             r = [x for x in mp["members"] if x["dt_scale"] == s]
             causes: dict = {}
             for x in r:

@@ -40,3 +40,20 @@ def test_a_step_far_beyond_the_plan_stops_with_the_cause(tmp_path):
         pj.simulate(scene, "rans", plan=plan, progress=False, out=tmp_path)
     assert "dt_scale" in str(e.value) and 0.078 < e.value.time < 0.3  # after the impact at 0.078 s
     assert not list(tmp_path.glob("*.h5"))
+
+
+@pytest.mark.slow  # ~1 min (coarse grid, 0.8 s); benchmarks/stability.py maps drop x density x dt
+def test_planned_dt_has_margin_for_the_densest_box():
+    """The map's heaviest box (3000 kg/m^3), dropped from +3 cm (the drop where the
+    density's effect on the stop jet was largest: CFL 0.68 at the old planned dt), through
+    impact and stop: the largest CFL number stays below 0.5 / MARGIN at the planned dt,
+    which the density factor of plan.speed_bound shortens (measured 0.37 predicted)."""
+    import dataclasses
+
+    scene = pj.from_name("L10H10P3")
+    scene = scene.replace(box=dataclasses.replace(scene.box, density=3000.0))
+    plan = pj.plan(scene, "rans", resolution="coarse", t_end=0.8)
+    result = pj.simulate(scene, "rans", plan=plan, progress=False)
+    cfl = float(np.nanmax(np.asarray(result.diagnostics.extra["cfl"])))
+    print(f"\n3000 kg/m^3 box, coarse grid: max CFL {cfl:.3f} at dt {result.plan.dt:.3g} s")
+    assert cfl <= 0.5 / MARGIN
