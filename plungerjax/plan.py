@@ -231,7 +231,8 @@ BOX_FACE_TOLERANCE = 1e-6  # of a cell: L / dx this close to a whole number is w
 
 
 def wall_to_wall_cells(scene: Scene, dx: float, dz: float, nz: int) -> int:
-    """Cells across a domain that reaches the flume's end wall (dx then L / n): the
+    """Cells across a domain that reaches the flume's end wall (dx then L / n). A dx that
+    divides L is kept as asked. Otherwise, since dx must change anyway, n is the
     nearest to L / dx whose multigrid hierarchy ends at a coarse grid small enough for
     the dense solve (rans/pressure.py: an odd count cannot coarsen in x; measured, the dam
     break at 1.41 x the paper spacing took 85 cells, ended at an 85 x 12 level, factored
@@ -252,7 +253,7 @@ def wall_to_wall_cells(scene: Scene, dx: float, dz: float, nz: int) -> int:
             <= BOX_FACE_TOLERANCE
         return mx * mz <= COARSEST_CELLS and face
 
-    if fits(n0):
+    if abs(q - n0) < 1e-9 * q or fits(n0):
         return n0
     near = sorted(range(max(2, math.floor(q * 7 / 8)), math.ceil(q * 9 / 8) + 1), key=lambda n: (abs(n - q), -n))
     return next((n for n in near if fits(n)), n0)

@@ -121,7 +121,7 @@ def test_a_closed_tank_gets_a_cell_count_multigrid_can_coarsen():
     whose multigrid hierarchy ends at a level the dense solve takes (<= COARSEST_CELLS):
     the dam break at 1.41 x the paper spacing asked for 85.1 cells (odd: an 85 x 12
     coarsest level, 3.7x slower than the finer paper grid) and now gets 86; spacings
-    that coarsen keep their count."""
+    that coarsen keep their count, and a dx that divides L is kept as asked."""
     from plungerjax import validation as v
     from plungerjax.rans.pressure import COARSEST_CELLS, coarsening_factors
 
@@ -136,6 +136,7 @@ def test_a_closed_tank_gets_a_cell_count_multigrid_can_coarsen():
         nx, nz = nx // cx, nz // cz
     assert nx * nz <= COARSEST_CELLS
     assert planned(0.005, 0.0025).nx == 120 and planned(0.01, 0.005).nx == 60
+    assert planned(0.0048, 0.0025).nx == 125  # 0.6 / 125 exactly: odd, coarsest 125 x 16, kept
 
 
 def test_the_bed_switch_is_a_grid_option():
