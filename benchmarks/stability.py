@@ -115,7 +115,10 @@ def chart(maps: list, path) -> None:
     fig, axs = plt.subplots(len(maps), len(scales), figsize=(3.2 * len(scales), 2.8 * len(maps)), squeeze=False,
                             constrained_layout=True)
     for a, m in enumerate(maps):
-        for b, s in enumerate(scales):
+        own = sorted({r["dt_scale"] for r in m["members"]})
+        for ax in axs[a, len(own):]:
+            ax.axis("off")  # a map with fewer multiples than the widest
+        for b, s in enumerate(own):
             ax = axs[a, b]
             for r in (r for r in m["members"] if r["dt_scale"] == s):
                 key = "ok" if r["ok"] else r["cause"]
