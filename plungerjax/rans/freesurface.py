@@ -93,11 +93,15 @@ def vented(air, Ax=None, Az=None, outlet_open: bool = False, max_rounds: int = 6
         return _propagate(x, lz, 1, False)
 
     def not_done(c):
-        x, prev, i = c
-        return jnp.any(x != prev) & (i < max_rounds)
+        _, changed, i = c
+        return changed & (i <= max_rounds)
 
-    x = sweeps(seed)
-    x, _, _ = lax.while_loop(not_done, lambda c: (sweeps(c[0]), c[0], c[2] + 1), (x, seed, 0))
+    def round_(c):  # the sweeps appear once in the program: inside the loop only
+        x, _, i = c
+        x_new = sweeps(x)
+        return x_new, jnp.any(x_new != x), i + 1
+
+    x, _, _ = lax.while_loop(not_done, round_, (seed, jnp.asarray(True), 0))
     return x
 
 

@@ -142,6 +142,9 @@ def _cholesky_one_at_a_time(axis_size, in_batched, m):
 
 
 def build_hierarchy(a: Stencil) -> Hierarchy:
+    """The V-cycle's levels of `a`, built from its values alone (no tangents: a
+    preconditioner needs none)."""
+    a = lax.stop_gradient(a)
     factors = tuple(coarsening_factors(*a.shape, a.dx, a.dz))
     levels = [a]
     for cx, cz in factors:
@@ -178,32 +181,35 @@ class SolveInfo(eqx.Module):
 
 
 def pcg(matvec, b, precond, x0, tol, maxiter):
-    """Preconditioned CG from x0 to |r| <= tol |b|; returns (x, SolveInfo)."""
+    """Preconditioned CG from x0 to |r| <= tol |b|; returns (x, SolveInfo).
+
+    The loop body applies the preconditioner first (z = M r, then the new direction), so
+    one V-cycle is traced, not two (one before the loop and one in it): the same
+    iterates, half the preconditioner's code to compile."""
     dot = lambda u, v: jnp.sum(u * v)  # noqa: E731
     bnorm = jnp.sqrt(dot(b, b))
     bnorm = jnp.where(bnorm > 0, bnorm, 1.0)
     r = b - matvec(x0)
-    z = precond(r)
-    state = (x0, r, z, z, dot(r, z), jnp.asarray(0))
+    zero = jnp.zeros((), b.dtype)
+    state = (x0, r, jnp.zeros_like(b), zero, jnp.asarray(0), jnp.asarray(True))
 
     def cond(s):
-        return (jnp.sqrt(dot(s[1], s[1])) > tol * bnorm) & (s[5] < maxiter) & (s[4] != 0)
+        x, r, q, rz, k, alive = s
+        return (jnp.sqrt(dot(r, r)) > tol * bnorm) & (k < maxiter) & alive
 
     def body(s):
-        x, r, z, q, rz, k = s
+        x, r, q, rz, k, _ = s
+        z = precond(r)
+        rz_new = dot(r, z)
+        q = z + jnp.where(rz != 0, rz_new / jnp.where(rz != 0, rz, 1.0), 0.0) * q
         aq = matvec(q)
         qaq = dot(q, aq)
         # breakdown-safe: a residual that underflows (|r|^2 below the smallest normal
         # float, e.g. a warm start decaying for many steps of f = 0) gives 0/0 here
-        alpha = jnp.where(qaq > 0, rz / jnp.where(qaq > 0, qaq, 1.0), 0.0)
-        x = x + alpha * q
-        r = r - alpha * aq
-        z = precond(r)
-        rz_new = dot(r, z)
-        q = z + jnp.where(rz != 0, rz_new / jnp.where(rz != 0, rz, 1.0), 0.0) * q
-        return (x, r, z, q, rz_new, k + 1)
+        alpha = jnp.where(qaq > 0, rz_new / jnp.where(qaq > 0, qaq, 1.0), 0.0)
+        return (x + alpha * q, r - alpha * aq, q, rz_new, k + 1, rz_new != 0)
 
-    x, r, _, _, _, k = lax.while_loop(cond, body, state)
+    x, r, _, _, k, _ = lax.while_loop(cond, body, state)
     return x, SolveInfo(iterations=k, residual=jnp.sqrt(dot(r, r)) / bnorm)
 
 
@@ -211,7 +217,8 @@ WARM_START_GAIN_MAX = 1e3  # caps how much a warm start loosens the tangent solv
 
 
 @partial(jax.jit, static_argnames=("tol", "maxiter", "preconditioner"))
-def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, preconditioner: str = "multigrid"):
+def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, preconditioner: str = "multigrid",
+          hierarchy: Hierarchy | None = None):
     """p with A p = f to |f - A p| <= tol |f|; (p, SolveInfo). Differentiable in f and
     in a's coefficients (implicit: the tangent and adjoint are linear solves too).
 
@@ -224,8 +231,9 @@ def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, precond
     criterion |f - A p| <= tol |f|.
     """
     if preconditioner == "multigrid":
-        hier = build_hierarchy(lax.stop_gradient(a))  # no tangents reach the factorisation
-        precond = partial(v_cycle, hier)
+        if hierarchy is None:  # a hierarchy passed in is one of `a` (two solves with one operator share it)
+            hierarchy = build_hierarchy(a)
+        precond = partial(v_cycle, lax.stop_gradient(hierarchy))  # no tangents reach the factorisation
     elif preconditioner == "jacobi":
         inv = lax.stop_gradient(1.0 / a.diagonal())
         precond = lambda r: inv * r  # noqa: E731

@@ -38,7 +38,7 @@ from . import turbulence as turb
 from .box import BoxGrid
 from .initial import solitary_velocity
 from .momentum import advection, bed_drag
-from .pressure import solve
+from .pressure import build_hierarchy, solve
 from .turbulence import Coefficients
 from .vof import advect, fractions_below, merge_slivers, smoothstep
 
@@ -253,8 +253,9 @@ class RansSolver:
         rate = box.volume_rate(Z, Z_pred)  # dV/dZ; the source is -dV/dt = -rate W' (Z' = Z + dt W')
         r0 = self.rhs(u, w, water, geometry)  # A phi = -div(A u*) + source
         r1 = -water * rate
-        phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200)
-        phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200)
+        hierarchy = build_hierarchy(a)  # both solves share the operator: one preconditioner
+        phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200, hierarchy=hierarchy)
+        phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200, hierarchy=hierarchy)
         to_p = RHO_WATER / dt
         fz0, fx0 = box.forces(to_p * phi0, Z, rate)
         fz1, fx1 = box.forces(to_p * phi1, Z, rate)
@@ -382,7 +383,4 @@ class RansSolver:
 def _advect(F, u, w, parity, dt, dx, dz, geometry, V_new):
     """Split PLIC advection, sweep order alternating with the step parity."""
     V, Ax, Az = geometry
-    kw = dict(V=V, V_new=V_new, Ax=Ax, Az=Az)
-    return lax.cond(parity == 0,
-                    lambda: advect(F, u, w, dt, dx, dz, x_first=True, **kw),
-                    lambda: advect(F, u, w, dt, dx, dz, x_first=False, **kw))
+    return advect(F, u, w, dt, dx, dz, x_first=parity == 0, V=V, V_new=V_new, Ax=Ax, Az=Az)

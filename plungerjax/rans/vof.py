@@ -195,10 +195,15 @@ def open_divergence(u, w, Ax, Az, dt, dx, dz):
     return (Ax[1:] * u[1:] - Ax[:-1] * u[:-1]) * dt / dx + (Az[:, 1:] * w[:, 1:] - Az[:, :-1] * w[:, :-1]) * dt / dz
 
 
-def advect(F, u, w, dt, dx, dz, x_first: bool, V=None, V_new=None, Ax=None, Az=None):
+def advect(F, u, w, dt, dx, dz, x_first, V=None, V_new=None, Ax=None, Az=None):
     """One step of split PLIC advection: (F, clipped, outflow), the last two summed over
     the domain in cell volumes (clipped: added by clipping to [0, V_new]; outflow: left
     through the outlet face x = L).
+
+    x_first: a bool, or a traced one (the sweep order alternating with the step parity):
+    the two sweeps run in a two-pass loop that picks the axis of each pass, so the program
+    holds one x sweep and one z sweep whatever the order (a branch per order held both
+    twice, and a quarter of the step's compile time was the VOF).
 
     With a box, V and V_new are the open fractions before and after the step and Ax, Az
     the open face fractions; the sweeps add the Weymouth-Yue dilation term (bounded
@@ -211,12 +216,20 @@ def advect(F, u, w, dt, dx, dz, x_first: bool, V=None, V_new=None, Ax=None, Az=N
     Ax = jnp.ones_like(u) if Ax is None else Ax
     Az = jnp.ones_like(w) if Az is None else Az
     c_mask = (F > 0.5 * V).astype(F.dtype)
-    if x_first:
-        F1, out = sweep(F, V, c_mask, u, Ax, dt, dx, dx, dz, 0)
-        F1, _ = sweep(F1, V, c_mask, w, Az, dt, dz, dx, dz, 1)
-    else:
-        F1, _ = sweep(F, V, c_mask, w, Az, dt, dz, dx, dz, 1)
-        F1, out = sweep(F1, V, c_mask, u, Ax, dt, dx, dx, dz, 0)
+    out0 = jnp.zeros(F.shape[1], F.dtype)
+
+    def along_x(F1):
+        return sweep(F1, V, c_mask, u, Ax, dt, dx, dx, dz, 0)
+
+    def along_z(F1):
+        return sweep(F1, V, c_mask, w, Az, dt, dz, dx, dz, 1)[0], out0
+
+    def one_pass(i, carry):
+        F1, out = carry
+        F1, out_i = lax.switch((i + 1 - jnp.asarray(x_first, jnp.int32)) % 2, (along_x, along_z), F1)
+        return F1, out + out_i
+
+    F1, out = lax.fori_loop(0, 2, one_pass, (F, out0))
     F1 = F1 - c_mask * open_divergence(u, w, Ax, Az, dt, dx, dz)
     F2 = jnp.clip(F1, 0.0, V_new)
     return F2, jnp.sum(F2 - F1), jnp.sum(out)
