@@ -194,7 +194,7 @@ def pcg(matvec, b, precond, x0, tol, maxiter):
     state = (x0, r, jnp.zeros_like(b), zero, jnp.asarray(0), jnp.asarray(True))
 
     def cond(s):
-        x, r, q, rz, k, alive = s
+        _, r, _, _, k, alive = s
         return (jnp.sqrt(dot(r, r)) > tol * bnorm) & (k < maxiter) & alive
 
     def body(s):

@@ -25,7 +25,6 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jax import lax
 
 from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
 from ..errors import SceneError
