@@ -355,7 +355,7 @@ def plan(
         solver=solver, resolution=resolution, precision=precision, length=length, height=height,
         dx=dx, dz=dz, nx=nx, nz=nz, dp=dp, h=h, c0=c0, dt=dt,
         n_steps=n_outputs * steps_per_output, steps_per_output=steps_per_output,
-        n_outputs=n_outputs, snapshot_outputs=snaps, chunk_outputs=min(10, n_outputs),
+        n_outputs=n_outputs, snapshot_outputs=snaps, chunk_outputs=10,
         u_max=u_max, stop_length=stop_length, outlet=outlet, density_diffusion=0.0,
     )  # fmt: skip
     allowed = {"friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),

@@ -57,16 +57,26 @@ def _record(solver, state, params):
     return solver.observe(state, params), _guard_values(solver, state, params)
 
 
-def _chunk_fn(solver, n_out: int, steps_per_output: int):
-    """Jitted: advance n_out records; return the state, observations and guard values."""
+def _chunk_fn(solver, n_max: int, steps_per_output: int):
+    """Jitted chunk(state, params, n): advance n <= n_max records (n traced, so a chunk cut
+    short by a snapshot runs through the same compiled program: one compile per run, and
+    runs of one scene and plan share it through the persistent cache whatever their
+    t_end); returns the state and n_max records of observations and guard values, of
+    which the first n are the run's (the rest are zeros: slice them off)."""
 
     def frame(state, params):
         state = _advance(solver, state, params, steps_per_output)
         return state, _record(solver, state, params)
 
     @jax.jit
-    def chunk(state, params):
-        return lax.scan(lambda s, _: frame(s, params), state, None, length=n_out)
+    def chunk(state, params, n):
+        blank = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype),
+                                       jax.eval_shape(lambda s: _record(solver, s, params), state))
+
+        def one(s, i):
+            return lax.cond(i < n, lambda s: frame(s, params), lambda s: (s, blank), s)
+
+        return lax.scan(one, state, jnp.arange(n_max))
 
     return chunk
 
@@ -245,18 +255,17 @@ def run(solver, params, plan, *, progress=None, checkpoint_path=None, checkpoint
     start_chunk = 0
     if resume and checkpoint_path is not None and Path(checkpoint_path).exists():
         state, obs_parts, snapshots, start_chunk = load_checkpoint(checkpoint_path, state, obs_parts[0], plan)
-    compiled = {}
+    chunk = _chunk_fn(solver, plan.chunk_outputs, plan.steps_per_output)
     bar = ProgressBar(plan.t_end, enabled=progress)
     done = sum(lengths[:start_chunk])
     bar.update(done * plan.output_dt)
     try:
         for i in range(start_chunk, len(lengths)):
             n = lengths[i]
-            if n not in compiled:
-                compiled[n] = _chunk_fn(solver, n, plan.steps_per_output)
-            state, (obs, (finite, values)) = compiled[n](state, params)
+            state, out = chunk(state, params, n)
+            obs, (finite, values) = jax.tree_util.tree_map(lambda a, n=n: np.asarray(a)[:n], out)
             check_guards(finite, values, limits, plan, offset=done + 1)
-            obs_parts.append(jax.tree_util.tree_map(np.asarray, obs))
+            obs_parts.append(obs)
             done += n
             if done in plan.snapshot_outputs:
                 snapshots[done] = solver.fields(state)

@@ -208,17 +208,19 @@ def _take(tree, idx):
     return jax.tree_util.tree_map(lambda a: a[idx], tree)
 
 
-def _vectorized(f):
-    return jax.jit(jax.vmap(f))
+def _vectorized(f, in_axes=0):
+    return jax.jit(jax.vmap(f, in_axes=in_axes))
 
 
-def _one_by_one(f):
-    """Like jit(vmap(f)), but the members run one after another through one compiled f."""
+def _one_by_one(f, in_axes=0):
+    """Like jit(vmap(f, in_axes)), but the members run one after another through one
+    compiled f. in_axes: 0 (every argument has the member axis) or a tuple of 0 / None."""
     jf = jax.jit(f)
 
     def g(*args):
-        n = jax.tree_util.tree_leaves(args[-1])[0].shape[0]
-        outs = [jf(*_take(args, i)) for i in range(n)]
+        axes = (0,) * len(args) if in_axes == 0 else in_axes
+        n = jax.tree_util.tree_leaves([a for a, ax in zip(args, axes) if ax == 0])[0].shape[0]
+        outs = [jf(*(_take(a, i) if ax == 0 else a for a, ax in zip(args, axes))) for i in range(n)]
         return jax.tree_util.tree_map(lambda *a: jnp.stack(a), *outs)
 
     return g
@@ -236,13 +238,13 @@ def _run_batch(solver, params, plan, sharding, bar, t_done: float, strategy: str
     state = init(params) if layouts is None else init(params, _place(layouts, sharding))
     first_obs, first_guard = record(state, params)
     parts, guards = [jax.tree_util.tree_map(lambda a: np.asarray(a)[:, None], first_obs)], [first_guard]
-    compiled = {}
+    lengths = _chunk_plan(plan)
+    chunk = batched(_chunk_fn(solver, plan.chunk_outputs, plan.steps_per_output), in_axes=(0, 0, None))
     done = 0
-    for n in _chunk_plan(plan):
-        if n not in compiled:
-            compiled[n] = batched(_chunk_fn(solver, n, plan.steps_per_output))
-        state, (obs, guard) = compiled[n](state, params)
-        parts.append(jax.tree_util.tree_map(np.asarray, obs))
+    for n in lengths:
+        state, out = chunk(state, params, n)
+        obs, guard = jax.tree_util.tree_map(lambda a, n=n: np.asarray(a)[:, :n], out)  # (members, records)
+        parts.append(obs)
         guards.append(guard)
         done += n
         bar.update(t_done + done * plan.output_dt)
