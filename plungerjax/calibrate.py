@@ -384,10 +384,11 @@ def _iteration(opt, loss_u, optimizer, half_widths=None):
     the box-filtered misfit (`_central`; no observations), every trial an evaluation.
 
     L-BFGS: optax's `scale_by_lbfgs` gives the direction d; the step u + s d is found by
-    Armijo backtracking on the host (s = 1, 1/2, ...). The unit step is tried with its
-    gradient: L-BFGS's unit step is usually accepted, and then the next iteration starts
-    from that evaluation (one gradient an iteration, no forward run; the forward run is
-    compiled only if a step is ever halved). Shorter trials are forward runs; after
+    Armijo backtracking on the host (s = 1, 1/2, ...). Every trial is evaluated with its
+    gradient, and the accepted one starts the next iteration: one compiled program for
+    the whole fit. (Forward-only trials cost the accepted point's gradient on top, and a
+    second compile: the coarse twin's 2-halving step took 45 s that way, 17 s of it the
+    forward run's compile, against 25 s with gradients.) After
     BACKTRACKS halvings without a decrease, step returns u = None (the fit stops with
     "line_search": the direction, from a gradient that is not J's trend, e.g. SPH past its
     predictability horizon, lowers J at no step length). (optax's
@@ -426,8 +427,8 @@ def _iteration(opt, loss_u, optimizer, half_widths=None):
         s = 1.0
         for k in range(BACKTRACKS):
             trial = jax.tree_util.tree_map(lambda a, b, s=s: a + s * b, u, d)
-            known = evaluate(trial) if k == 0 or half_widths is not None else None
-            v = float(known[0] if known else value_only(trial))
+            known = evaluate(trial)
+            v = float(known[0])
             if np.isfinite(v) and v <= float(value) + ARMIJO * s * slope:
                 return trial, state, known
             s *= 0.5

@@ -113,9 +113,10 @@ def test_sweeps_of_both_solvers_overlaid_from_the_command_line(tmp_path, capsys)
     scene = tmp_path / "short.toml"
     scene.write_text(SHORT_FLUME)
     out = tmp_path / "out"
-    for solver in ("rans", "sph"):
+    for solver, strategy in (("rans", "loop"), ("sph", "vmap")):  # the grid's vmapped chunk: test_sweep.py
         assert main(["sweep", str(scene), "--solver", solver, "--box-length", "0.05,0.10", "--depth", "0.08,0.10",
-                     "--zip", "--resolution", "coarse", "--t-end", "0.06", "--out", str(out), "--quiet"]) == 0
+                     "--zip", "--resolution", "coarse", "--t-end", "0.06", "--out", str(out), "--quiet",
+                     "--strategy", strategy]) == 0
     files = [str(out / f"short-{s}-sweep.h5") for s in ("rans", "sph")]
     capsys.readouterr()
     assert main(["figures", *files, "--out", str(out)]) == 0

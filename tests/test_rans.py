@@ -45,6 +45,7 @@ def test_dam_break_against_martin_moyce(shared_data, n2):
     assert abs(r["volume_change"]) < 1e-6
 
 
+@pytest.mark.slow  # 35-40 s (two dam breaks), an option beyond the paper's free slip; CI keeps the law-of-the-wall test
 def test_bed_friction_slows_the_dam_break_front_toward_martin_moyce(shared_data):
     """Square column at Martin & Moyce's scale (a = 2.25 in), coarse: free slip, the front
     runs ahead as a thin film (RMS 5.4%); the smooth-wall bed's shear slows it (3.7%,
