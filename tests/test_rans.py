@@ -113,6 +113,7 @@ def _disc_fraction(x_edges, z_edges, xc, zc, radius, n=16):
     return inside.mean(axis=(2, 3))
 
 
+@pytest.mark.slow  # 50-70 s in CI (its own tank and a fine grid); test_vented_air_... keeps enclosed air in CI
 def test_a_trapped_bubble_rises_with_its_buoyancy_and_keeps_its_volume():
     """Enclosed air has no weight but the water's inertia (freesurface.py): a disc of it
     starts to rise at g/2 (buoyancy rho g V over its own inertia rho V plus the added
