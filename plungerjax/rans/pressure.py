@@ -233,7 +233,7 @@ def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, precond
     if preconditioner == "multigrid":
         if hierarchy is None:  # a hierarchy passed in is one of `a` (two solves with one operator share it)
             hierarchy = build_hierarchy(a)
-        precond = partial(v_cycle, lax.stop_gradient(hierarchy))  # no tangents reach the factorisation
+        precond = partial(v_cycle, hierarchy)  # built without tangents (build_hierarchy)
     elif preconditioner == "jacobi":
         inv = lax.stop_gradient(1.0 / a.diagonal())
         precond = lambda r: inv * r  # noqa: E731
