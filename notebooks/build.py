@@ -7,7 +7,7 @@
 The committed notebooks carry the outputs of `--execute` at the paper preset. They read
 the results files in `results/<resolution>/` when those hold exactly the same runs (for
 example from `plungerjax run CASE --solver S --resolution paper --t-end 1.2 --frames 0.04
---out results/paper`) and run what is missing. tests/test_notebooks.py executes every
+--out results/paper`) and run what is missing. tests/notebook_runner.py executes every
 notebook at the coarse preset with the parameters injected after the `parameters` cell.
 """
 

@@ -35,6 +35,24 @@ SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 DATA = Path(os.environ.get("PLUNGERJAX_SHARED_DATA", SHARED_DATA))
 
 
+# The order in which pytest-xdist hands out the files (`--dist=loadfile --no-loadscope-reorder`,
+# pyproject.toml): the longest first, so that the last file to start is a short one and the
+# workers finish together (longest-processing-time-first). xdist's own order (most tests
+# first) started the notebooks, 4 tests and ~6 min on one worker, last: the other worker
+# sat idle for ~2 min at the end. Seconds per file on one of two workers, measured
+# 2026-12-17 (`pytest --durations=0`); a file not listed follows these, in collection order.
+FILE_SECONDS = {
+    "test_sph.py": 345, "test_notebook_walkthrough.py": 257, "test_sweep.py": 206, "test_rans.py": 150,
+    "test_calibrate.py": 125, "test_notebooks.py": 108, "test_cli.py": 90, "test_pressure.py": 87,
+    "test_rans_box.py": 71, "test_turbulence.py": 60, "test_simulate.py": 46, "test_stability.py": 42,
+    "test_body.py": 24, "test_waves.py": 20, "test_readme.py": 15,
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    items.sort(key=lambda item: -FILE_SECONDS.get(item.path.name, 0))  # stable: a file's own order kept
+
+
 @pytest.fixture
 def shared_data():
     if not DATA.is_dir():
