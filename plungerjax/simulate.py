@@ -120,7 +120,7 @@ def step_residual_bytes(solver, params, state=None) -> int:
     temporary memory for the gradient of `_advance` (the loop a rollout's stretch runs)
     from 4 to 8 steps (compiled, not run; a single step's gradient fuses its forward and
     backward and keeps nothing)."""
-    state = solver.init(params) if state is None else state
+    state = jax.eval_shape(solver.init, params) if state is None else state  # compiled, not run: shapes suffice
 
     def temp(k):
         def loss(s):
@@ -202,8 +202,25 @@ def rollout(solver, params, plan, state=None, checkpoint=True):
 
 
 def guard_limits(solver, params) -> dict:
-    state = solver.init(params)  # limits are static floats; the values are ignored here
-    return {k: float(v[1]) for k, v in solver.guards(state, params).items()}
+    """The guards' limits: static floats, read while tracing init and guards (nothing is
+    computed; op by op, the init's small ops were compiled one at a time, ~60 ms each)."""
+    limits = {}
+
+    def read(p):
+        limits.update({k: float(v[1]) for k, v in solver.guards(solver.init(p), p).items()})
+
+    jax.eval_shape(read, params)
+    return limits
+
+
+def _start(solver, params):
+    """The initial state and its record, as one compiled program (op by op, a grid run's
+    start compiled a few dozen small programs: 3.2 s against 0.8 s, coarse Case II)."""
+    def start(p):
+        state = solver.init(p)
+        return state, _record(solver, state, p)
+
+    return jax.jit(start)(params)
 
 
 def check_guards(finite, values, limits, plan, offset: int = 0) -> None:
@@ -245,8 +262,7 @@ def run(solver, params, plan, *, progress=None, checkpoint_path=None, checkpoint
     from .io import load_checkpoint, save_checkpoint
 
     limits = guard_limits(solver, params)
-    state = solver.init(params)
-    rec = _record(solver, state, params)
+    state, rec = _start(solver, params)
     check_guards(rec[1][0][None], {k: v[None] for k, v in rec[1][1].items()}, limits, plan)
     obs_parts, snapshots = [jax.tree_util.tree_map(lambda a: np.asarray(a)[None], rec[0])], {}
     if 0 in plan.snapshot_outputs:
