@@ -144,7 +144,7 @@ def test_a_trapped_bubble_rises_with_its_buoyancy_and_keeps_its_volume():
 
 def test_vof_donor_slabs_differentiate_as_the_plain_formulas():
     """`vof._donor_slabs` carries its partials into reverse mode (`vof.elementwise_partials`):
-    its gradient and its JVP equal those of the undecorated formulas op by op (float64,
+    its gradient and its JVP equal those of the undecorated formulas (float64,
     mixed, full, empty and sliver cells, both flips, thin and thick slabs)."""
     import jax
 
@@ -162,14 +162,15 @@ def test_vof_donor_slabs_differentiate_as_the_plain_formulas():
         right, left = fn(*a)
         return jnp.sum(weights[0] * right + weights[1] * left)
 
-    ours = jax.grad(lambda *a: misfit(vof._donor_slabs, *a), argnums=tuple(range(5)))(*args)
-    ref = jax.grad(lambda *a: misfit(plain, *a), argnums=tuple(range(5)))(*args)
+    # jitted: op by op, the four derivatives compiled ~110 small programs (12 s of a 16 s test)
+    ours = jax.jit(jax.grad(lambda *a: misfit(vof._donor_slabs, *a), argnums=tuple(range(5))))(*args)
+    ref = jax.jit(jax.grad(lambda *a: misfit(plain, *a), argnums=tuple(range(5))))(*args)
     for g, r in zip(ours, ref):
         assert float(jnp.max(jnp.abs(r))) > 0
         np.testing.assert_allclose(g, r, rtol=1e-12, atol=1e-12 * float(jnp.max(jnp.abs(r))))
     tangents = [jnp.asarray(rng.normal(size=n)) for _ in range(5)]
-    t_ours = jax.jvp(vof._donor_slabs, args, tangents)[1]
-    t_ref = jax.jvp(plain, args, tangents)[1]
+    t_ours = jax.jit(lambda a, t: jax.jvp(vof._donor_slabs, a, t)[1])(args, tangents)
+    t_ref = jax.jit(lambda a, t: jax.jvp(plain, a, t)[1])(args, tangents)
     for a, b in zip(t_ours, t_ref):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
 

@@ -238,15 +238,18 @@ class SphSolver:
         boundary's longest is a wall's), times its safety, in multiples of 8."""
         g = self.grid
         every = (2 * g.reach + 1) * g.width  # all candidates: no overflow while counting
+
+        @jax.jit  # one program per member layout (op by op: ~90 small compiles, 6 s)
+        def longest(x, z, xb, zb):
+            o = sort_order(g, x, z)
+            x, z = x[o], z[o]
+            return pair_list(g, x, z, self.radius, every).count, pair_list(g, x, z, self.radius_b, every, xb, zb).count
+
         n_w = n_b = 1
         for q in parts:
             water = q.kind == FLUID
-            x, z = jnp.asarray(q.x[water]), jnp.asarray(q.z[water])
-            o = sort_order(g, x, z)
-            x, z = x[o], z[o]
-            n_w = max(n_w, int(pair_list(g, x, z, self.radius, every).count))
-            xb, zb = jnp.asarray(q.x[~water]), jnp.asarray(q.z[~water])
-            n_b = max(n_b, int(pair_list(g, x, z, self.radius_b, every, xb, zb).count))
+            c_w, c_b = longest(q.x[water], q.z[water], q.x[~water], q.z[~water])
+            n_w, n_b = max(n_w, int(c_w)), max(n_b, int(c_b))
         return _multiple(LIST_SAFETY * n_w), _multiple(BOUNDARY_LIST_SAFETY * n_b)
 
     @property
