@@ -146,7 +146,7 @@ def checkpoint_interval(solver, params, plan, budget: int = GRADIENT_MEMORY_BUDG
     steps' residuals, smallest near b = sqrt(n S / (R + S)); among the intervals up to
     steps_per_output and its multiples, the one nearest that optimum that fits the budget.
     "nested" when none fits."""
-    state = solver.init(params)
+    state = jax.eval_shape(solver.init, params)  # sizes and a program to compile: shapes suffice
     S, R = state_bytes(state), step_residual_bytes(solver, params, state)
     spo, n = plan.steps_per_output, plan.n_steps
     candidates = list(range(1, spo + 1)) + [m * spo for m in range(2, plan.n_outputs + 1)]

@@ -169,8 +169,8 @@ def test_carried_pair_lists_miss_no_pair():
             break
         s = nxt
     assert not bool(solver.lists_stale(s)) and moved(s) > 0.4 * solver.skin and 1 < int(s.builds) < int(s.n)
-    carried = solver.step(s, params)
-    fresh = solver.step(solver.rebuild(s), params)
+    carried = step(s, params)
+    fresh = step(jax.jit(solver.rebuild)(s), params)
     order = jnp.argsort(fresh.pid)[carried.pid]  # fresh, in carried's order
     for name in ("u", "w", "rho"):
         a, b = np.asarray(getattr(carried, name)), np.asarray(getattr(fresh, name))[np.asarray(order)]
