@@ -30,6 +30,7 @@ SUITE = {
                     ["--t-end", "0.05", "--repeats", "1"]),
     "stability": ("stability.py", [], ["--quick"]),  # after sweep_speed: reads its Table 1 files
     "physics_switches": ("physics_switches.py", ["--resolution", "paper"], ["--t-end", "0.3"]),
+    "pressure_solve": ("pressure_solve.py", [], ["--resolution", "coarse", "--times", "0.2,0.4", "--repeats", "2"]),
     "roofline": ("roofline.py", [], ["--quick", "--repeats", "3"]),
     "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1"]),
     "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1"]),

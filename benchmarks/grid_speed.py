@@ -31,17 +31,27 @@ from plungerjax.simulate import run  # noqa: E402
 from plungerjax.solver import get_solver  # noqa: E402
 
 
-def stage_split(solver, s, params):
-    """Seconds per call of each part of the step, jitted alone on state s."""
-    box = solver.box_at(params)
-    geom = solver.geometry(s.body.z, box)
-    k, eps, fx, fz = jax.jit(solver.stresses)(s)
+def predictor(solver, s, params):
+    """What `RansSolver.step` has before its pressure solve, from state s (free-slip bed):
+    (start geometry, predicted geometry and pressure cells, u*, w*, walls applied)."""
+    geom = solver.geometry(s.body.z, solver.box_at(params))
+    _, _, fx, fz = solver.stresses(s)
     u0, w0 = solver.walls(s.u, s.w, geom[1], geom[2], s.body.w)
     dt = solver.plan.dt
     adv_u, adv_w = advection(u0, w0, solver.dx, solver.dz)
     u = u0 + dt * (-adv_u + fx)
     predicted = solver.predicted_cells(s, params, geom)
     w = w0 + dt * (-adv_w + fz - pj.scene.G * solver.gravity_share(s.F, geom[0], predicted[1]))
+    if solver.plan.outlet == "radiation":
+        u = u.at[-1].set(solver.radiate(s, params)[-1])
+    return geom, predicted, u0, w0, u, w
+
+
+def stage_split(solver, s, params):
+    """Seconds per call of each part of the step, jitted alone on state s."""
+    box = solver.box_at(params)
+    dt = solver.plan.dt
+    geom, predicted, u0, w0, u, w = jax.jit(lambda s: predictor(solver, s, params))(s)
     proj = jax.jit(lambda s, u, w: solver.coupled_projection(s, u, w, params, geom, predicted))
     u1, w1, *_, geom1 = proj(s, u, w)
     V_new = box.open_volume(s.body.z)

@@ -184,6 +184,33 @@ def roofline_table(d) -> list[str]:
     return rows
 
 
+def pressure_solve_table(d) -> list[str]:
+    m = d["machine"]
+    names = {"multigrid": "multigrid V-cycle (ours)", "transform": "full-tank cosine transforms",
+             "jacobi": "Jacobi", "none": "none"}
+    s = d["case_ii_summary"]
+    times = ", ".join(d["case_ii"])
+    rows = [f"Pressure solve, Case II at the {d['resolution']} grid ({d['grid'][0]} x {d['grid'][1]}), "
+            f"the step's solves at t = {times} s ({m['device']}, {m['cpu_count']} cores, jax {m['jax']}, "
+            f"{m['date'][:10]}; `benchmarks/pressure_solve.py`): CG to a relative residual of "
+            f"{d['tolerance']:g}, float64, from zero and warm-started from the last step's phi:", "",
+            "| preconditioner | iterations mean (max) | warm-started mean (max) | ms per solve | "
+            "ms per iteration | time / multigrid | full tank 280 x 160: iterations, ms |",
+            "|---|---|---|---|---|---|---|"]
+    tank = d["full_tank_280x160"]
+    for pc, name in names.items():
+        r = s[pc]
+        conv = "" if r["all_converged"] else " (not all converged)"
+        rows.append(f"| {name} | {r['iterations_mean']:.1f} ({r['iterations_max']}){conv} "
+                    f"| {r['warm_iterations_mean']:.1f} ({r['warm_iterations_max']}) "
+                    f"| {1e3 * r['solve_s_median']:.1f} | {1e3 * r['per_iteration_s_median']:.3f} "
+                    f"| {r['time_over_multigrid']:.1f} | {tank[pc]['iterations']}, {1e3 * tank[pc]['solve_s']:.1f} |")
+    f32 = s["float32_multigrid"]
+    rows += ["", f"float32 (multigrid, to {d['float32_tolerance']:g}): at most {f32['iterations_max']} iterations, "
+                 f"solution within {f32['relative_error_max']:.1e} (relative) of a float64 solve to 1e-12."]
+    return rows
+
+
 def cost_growth_table(d) -> list[str]:
     m = d["machine"]
 
@@ -289,7 +316,7 @@ def tables() -> str:
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
                      ("sweep_speed", sweep_table), ("stability", stability_table),
-                     ("physics_switches", physics_switches_table), ("roofline", roofline_table),
+                     ("physics_switches", physics_switches_table), ("pressure_solve", pressure_solve_table), ("roofline", roofline_table),
                      ("cost_growth", cost_growth_table), ("gradient_cost", gradient_cost_table),
                      ("gradient_cost_paper", gradient_paper_table),
                      ("work_precision", work_precision_table)):

@@ -39,7 +39,7 @@ def test_operator_is_symmetric_positive_definite():
     assert np.linalg.eigvalsh(m).min() > 0
 
 
-@pytest.mark.parametrize("pc", ["multigrid", "jacobi", "none"])
+@pytest.mark.parametrize("pc", ["multigrid", "transform", "jacobi", "none"])
 def test_pcg_matches_a_dense_solve(pc):
     a = random_stencil(jax.random.PRNGKey(2))
     f = jax.random.normal(jax.random.PRNGKey(3), a.shape)
@@ -62,6 +62,28 @@ def test_multigrid_iterations_on_the_papers_grid():
     print(f"\nMG-PCG iterations to 1e-8 at 280x160: mean {np.mean(its):.1f}, max {max(its)}; "
           f"Jacobi-PCG {int(jac.iterations)}")
     assert max(its) <= 15 and int(jac.iterations) > 20 * max(its)
+
+
+def full_tank_stencil(nx, nz, dx, dz, dtype=jnp.float64):
+    """The constant-coefficient operator: water everywhere, walls, p = 0 at the top face."""
+    d = jnp.zeros((nx, nz), dtype).at[:, -1].set(2.0 / dz**2)
+    return Stencil(bx=jnp.ones((nx - 1, nz), dtype), bz=jnp.ones((nx, nz - 1), dtype), d=d, dx=dx, dz=dz)
+
+
+def test_transform_preconditioner_is_the_full_tanks_inverse():
+    """The cosine transforms invert the full tank's operator: CG converges in one
+    iteration; with a free surface (the air cells' identity rows) it needs many more
+    than the multigrid V-cycle (DESIGN.md: 56 against 9-12 on 280 x 160)."""
+    a = full_tank_stencil(280, 160, 0.005, 0.0025)
+    f = jax.random.normal(jax.random.PRNGKey(11), a.shape)
+    p, info = solve(a, f, tol=1e-10, preconditioner="transform")
+    assert int(info.iterations) == 1
+    assert float(jnp.linalg.norm(a.apply(p) - f) / jnp.linalg.norm(f)) <= 1e-10
+    fs, liq = free_surface_stencil(280, 160, 0.005, 0.0025, 0.10)
+    g = liq * f
+    _, tr = solve(fs, g, tol=1e-8, maxiter=1000, preconditioner="transform")
+    _, mg = solve(fs, g, tol=1e-8, maxiter=1000)
+    assert int(tr.iterations) > 3 * int(mg.iterations) and float(tr.residual) <= 1e-8
 
 
 def test_float32_solution_against_float64():

@@ -14,7 +14,10 @@ Solver: preconditioned conjugate gradients, warm-started, stopped at a relative 
 while dz < dx / 1.5, then both; coefficients averaged onto the coarse faces; 2 + 2
 red-black Gauss-Seidel sweeps in symmetric order; a dense Cholesky solve at the coarsest
 level), which keeps the iteration count near 10 where the constant-coefficient fast
-transform preconditioner needs 50-100 (DESIGN.md, measured on 280 x 160).
+transform preconditioner needs 50-100 (DESIGN.md, measured on 280 x 160). The baselines
+are options of `solve` for comparison (`benchmarks/pressure_solve.py`): "transform" (the
+constant-coefficient operator of the full tank solved exactly, `transform_preconditioner`),
+"jacobi" and "none".
 
 Reverse mode goes through `lax.custom_linear_solve`, so the adjoint is one more
 preconditioned solve with the same (symmetric) operator; CG is never unrolled.
@@ -175,6 +178,43 @@ def v_cycle(h: Hierarchy, r, level: int = 0):
     return e
 
 
+def _cosine_matrix(n: int, shift: float, dtype):
+    """Orthonormal rows cos(pi (k + shift)(j + 1/2) / n): shift 0 is the DCT-II (the
+    eigenvectors of the cell-centred Laplacian with Neumann ends), 1/2 the DCT-IV
+    (Neumann at the low end, p = 0 on the face beyond the high end)."""
+    k = jnp.arange(n)[:, None] + shift
+    c = jnp.cos(jnp.pi * k * (jnp.arange(n)[None, :] + 0.5) / n) * jnp.sqrt(2.0 / n)
+    if shift == 0:
+        c = c.at[0].multiply(jnp.sqrt(0.5))
+    return c.astype(dtype)
+
+
+def transform_preconditioner(a: Stencil):
+    """M r: the full tank's constant-coefficient operator (beta = 1, walls at the sides and
+    bottom, p = 0 at the top face) inverted exactly by cosine transforms, in the cells
+    that carry an unknown; 1/d in the identity rows (air, solid). Symmetric positive
+    definite. The baseline the multigrid V-cycle is measured against: exact for the full
+    tank (one iteration), but blind to the free surface and the box, which it sees as
+    water. The transforms are dense (n x n) matrices, applied as matmuls."""
+    a = lax.stop_gradient(a)
+    nx, nz = a.shape
+    dtype = a.d.dtype
+    cx, cz = _cosine_matrix(nx, 0.0, dtype), _cosine_matrix(nz, 0.5, dtype)
+    lam_x = (2 - 2 * jnp.cos(jnp.pi * jnp.arange(nx) / nx)) / a.dx**2
+    lam_z = (2 - 2 * jnp.cos(jnp.pi * (jnp.arange(nz) + 0.5) / nz)) / a.dz**2
+    inv_lam = (1.0 / (lam_x[:, None] + lam_z[None, :])).astype(dtype)
+    faces = (jnp.zeros_like(a.d).at[:-1].add(a.bx).at[1:].add(a.bx)
+             + jnp.zeros_like(a.d).at[:, :-1].add(a.bz).at[:, 1:].add(a.bz))
+    unknown = (faces > 0).astype(dtype)
+    inv_d = (1 - unknown) / jnp.where(a.d > 0, a.d, 1.0)
+
+    def apply(r):
+        y = cx.T @ ((cx @ (unknown * r) @ cz.T) * inv_lam) @ cz
+        return unknown * y + inv_d * r
+
+    return apply
+
+
 class SolveInfo(eqx.Module):
     iterations: jax.Array
     residual: jax.Array  # final relative residual |b - A x| / |b|
@@ -237,10 +277,12 @@ def solve(a: Stencil, f, x0=None, tol: float = 1e-8, maxiter: int = 200, precond
     elif preconditioner == "jacobi":
         inv = lax.stop_gradient(1.0 / a.diagonal())
         precond = lambda r: inv * r  # noqa: E731
+    elif preconditioner == "transform":
+        precond = transform_preconditioner(a)
     elif preconditioner == "none":
         precond = lambda r: r  # noqa: E731
     else:
-        raise ValueError(f"preconditioner = {preconditioner!r}: allowed multigrid, jacobi, none")
+        raise ValueError(f"preconditioner = {preconditioner!r}: allowed multigrid, transform, jacobi, none")
     if x0 is None:
         x0, b, gain = jnp.zeros_like(f), f, 1.0
     else:
