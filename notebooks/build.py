@@ -23,7 +23,7 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 HERE = Path(__file__).resolve().parent
 
 PARAMETERS = '''\
-# Parameters (tests/test_notebooks.py injects its own after this cell)
+# Parameters (the tests inject their own after this cell: tests/notebook_runner.py)
 resolution = "paper"   # spacing preset: "coarse" (a quick look), "paper" (the paper's grid and particle spacing)
 t_end = 1.2            # [s] simulated time
 frames = 0.04          # [s] animation frame interval (field snapshots)
@@ -185,7 +185,7 @@ def compare_notebook(discussion: str) -> nbformat.NotebookNode:
 
 
 WALK_PARAMETERS = '''\
-# Parameters (tests/test_notebooks.py injects its own after this cell)
+# Parameters (the tests inject their own after this cell: tests/notebook_runner.py)
 resolution = "paper"   # spacing preset of the sweep
 t_end = 1.0            # [s] simulated time of the sweep (the crest passes 0.85 m by ~0.9 s)
 frames = 0.04          # (unused here: the case notebooks' parameter)
@@ -256,7 +256,7 @@ print(f"fitted mu = {fit.values['friction']:.4f} (truth 0.66, start 0.2) in {fit
       f"{fit.wall_s:.0f} s; loss {fit.history['loss'][0]:.3g} -> {fit.loss:.3g} cm^2; stopped: {fit.stopped}")
 write_calibration(fit, results_dir / "twin-calibration.h5")
 display(Image(filename=plot_history(fit, figures_dir / "twin-calibration.png", truth={"friction": 0.66})))
-# the twin's claims (CI runs this cell: tests/test_notebooks.py)
+# the twin's claims (CI runs this cell: tests/test_notebook_walkthrough.py)
 assert fit.loss <= 0.1 * fit.history["loss"][0], "the misfit did not fall by an order of magnitude"
 assert abs(fit.values["friction"] - 0.66) <= 0.2 * abs(0.2 - 0.66), "mu did not move most of the way to 0.66"'''
 
