@@ -87,14 +87,20 @@ def coarsening_factors(nx: int, nz: int, dx: float, dz: float) -> list[tuple[int
 
 
 def coarsen(a: Stencil, cx: int, cz: int) -> Stencil:
-    """Average the coefficients onto the coarse faces and cells."""
+    """Average the coefficients onto the coarse faces and cells (rediscretisation: the
+    coarse faces keep beta, the spacing grows). The diagonal d (the Dirichlet terms of the
+    free surface, 2 beta / h^2 or 1 / (theta h^2)) scales with 1 / h^2 like the faces, so
+    its block mean is divided by the coarsening factor: the mean alone (the Galerkin
+    value of piecewise-constant transfers, whose faces are twice ours) made the surface
+    twice too stiff on every coarse level (measured on Case II's systems at the paper
+    grid: 15.5 -> 14.3 iterations a solve to 1e-8, benchmarks/pressure_solve.py)."""
     nx, nz = a.shape
     nxc, nzc = nx // cx, nz // cz
     bx = a.bx[cx - 1 :: cx][: nxc - 1] if cx > 1 else a.bx
     bx = bx.reshape(bx.shape[0], nzc, cz).mean(-1)
     bz = a.bz[:, cz - 1 :: cz][:, : nzc - 1] if cz > 1 else a.bz
     bz = bz.reshape(nxc, cx, bz.shape[1]).mean(1)
-    d = a.d.reshape(nxc, cx, nzc, cz).mean((1, 3))
+    d = a.d.reshape(nxc, cx, nzc, cz).mean((1, 3)) / max(cx, cz)
     return Stencil(bx=bx, bz=bz, d=d, dx=a.dx * cx, dz=a.dz * cz)
 
 
