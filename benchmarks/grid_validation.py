@@ -19,12 +19,13 @@ from __future__ import annotations
 
 import argparse
 import time
+from datetime import datetime, timezone
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from _common import SHARED_DATA, holds, write  # noqa: E402
+from _common import SHARED_DATA, earlier, holds, write  # noqa: E402
 
 from plungerjax import validation as v  # noqa: E402
 
@@ -71,13 +72,16 @@ def main() -> None:
     res = "coarse" if args.quick else "paper"
     out = {"resolution": res, "precision": "float64", "cases": {}}
     only = set(filter(None, args.only.split(",")))
+    if only:  # a partial rerun keeps the other cases (each says when it was measured)
+        out["cases"] = earlier("grid_validation" + ("_quick" if args.quick else "")).get("cases", {})
     for name, fn, bounds in claims(res):
         if only and name not in only:
             continue
         t0 = time.perf_counter()
         r = fn()
         checks = {m: {"value": r[m], "bound": b, "kind": k, "holds": holds(r[m], b, k)} for m, (b, k) in bounds.items()}
-        out["cases"][name] = {"metrics": r, "claims": checks, "wall_s": time.perf_counter() - t0}
+        out["cases"][name] = {"metrics": r, "claims": checks, "wall_s": time.perf_counter() - t0,
+                              "measured": datetime.now(timezone.utc).isoformat(timespec="seconds")}
         print(f"{name}: {r}  ({time.perf_counter() - t0:.0f} s)", flush=True)
         _write(out, args)  # after each case: a long run keeps what it has
     if not only or "convergence" in only:
@@ -88,7 +92,7 @@ def main() -> None:
         order = min(r["orders_amplitude_rms_error"])
         out["cases"]["solitary_convergence"] = {"metrics": r, "claims": {
             "orders_amplitude_rms_error": {"value": order, "bound": 1.0, "kind": ">=", "holds": order >= 1.0}},
-            "wall_s": time.perf_counter() - t0}
+            "wall_s": time.perf_counter() - t0, "measured": datetime.now(timezone.utc).isoformat(timespec="seconds")}
         print(f"convergence: {r}", flush=True)
     _write(out, args)
 

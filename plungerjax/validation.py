@@ -323,8 +323,9 @@ def solitary(eps, data_dir, resolution="coarse", depths=10.0, precision="float64
     amplitude a(t) from `amplitude_track` (the exact profile fitted to the upper half):
     a at the end over a at the start (crest_ratio), the loss per 10 depths from it,
     a at the end over A - 1 (crest_error), and the RMS of a(t)/A - 1 over the run
-    (amplitude_rms_error: the grid's wave breathes by up to 1-2% of A, period ~0.3 s,
-    so one sample's error depends on where in a breath the run ends). shape_error: the
+    (amplitude_rms_error: the whole history, not one sample; the grid's wave used to
+    breathe by 1-2% of A from a start too fast at its surface faces, rans/initial.py, and
+    still carries its VOF noise). shape_error: the
     RMS over |x - x0| < 4 h of the surface minus the exact wave at the fitted x0, over A,
     at the end. And the volume change (domain + outflow)."""
     depth = 0.1

@@ -8,9 +8,21 @@ $$ \nabla^2 \psi = 0, \quad \psi = 0 \text{ on the bottom}, \quad \psi = -c h
 
 (the surface is a streamline carrying the far-field flux -c h). It is solved on the cell
 corners with the multigrid CG of pressure.py, the surface placed between corners
-(ghost-fluid), and differenced onto the faces: u = c + d psi/dz, w = -d psi/dx, which is
-discretely divergence-free. A depth-uniform u = c eta / (h + eta) instead loses about 8%
-of the crest in the first depths as the wave adjusts (measured at A/h = 0.3).
+(ghost-fluid), and differenced onto the faces: u = c + d psi/dz, w = -d psi/dx. A depth-
+uniform u = c eta / (h + eta) instead loses about 8% of the crest in the first depths as
+the wave adjusts (measured at A/h = 0.3).
+
+On a face the surface crosses, the difference of psi is the flux through its wet part
+alone, so it is divided by the wet length (the ghost-fluid distance to the surface), not
+by the whole face: the face carries the water's velocity, which the VOF fluxes move the
+water with. Divided by the whole face, the dry part counted as water at rest in the
+wave's frame (u = c in the flume's), and the crest's surface faces started ~3x too fast:
+the wave then breathed by 1-2% of A as it adjusted, its celerity was 3.4% high and its
+shape 3.4% of A off on a 20 x 10 mm grid, and its amplitude error fell only first order
+(orders 0.96, 0.96 over 20 x 10, 10 x 5, 5 x 2.5 mm at A/h = 0.3 over 5 depths). Now
+0.08% and 1.1% there, and orders 1.18 and 1.38 (benchmarks/grid_validation.py). The
+projection that follows (`RansSolver.with_initial_velocity`) makes the faces discretely
+divergence-free again.
 """
 
 from __future__ import annotations
@@ -58,6 +70,18 @@ def solitary_velocity(eta_fn, c, depth, nx, nz, dx, dz, dtype, tol):
     a = Stencil(bx=pad(bx), bz=pad(bz), d=pad(d, 1.0 / dx**2), dx=dx, dz=dz)
     psi, _ = solve(a, pad(rhs), tol=tol, maxiter=400)
     psi = psi[: nx + 1, : nz + 1]
-    u = c + (psi[:, 1:] - psi[:, :-1]) / dz  # (nx+1, nz)
-    w = -(psi[1:] - psi[:-1]) / dx  # (nx, nz+1)
+    # u on the x-faces (nx+1, nz): the water's velocity. On a face the surface crosses, the
+    # flux psi_s - psi_below passes through its wet part alone (theta dz, the ghost-fluid
+    # distance above): dividing by the whole face's dz would count its dry part as moving
+    # with the wave (u = c in the wave's frame of rest), a crest face ~3x too fast.
+    wet = jnp.clip((surface[:, None] - Z[:, :-1]) / dz, THETA_MIN, 1.0)
+    u = c + (psi[:, 1:] - psi[:, :-1]) / (wet * dz)  # (nx+1, nz)
+    # w on the z-faces: likewise over the wet part of a face the surface crosses, the
+    # surface linear between the corners
+    s_lo, s_hi = surface[:-1, None], surface[1:, None]
+    z = Z[:-1]
+    drop = jnp.where(jnp.abs(s_lo - s_hi) > 1e-12, s_lo - s_hi, 1e-12)
+    cross = jnp.clip((jnp.maximum(s_lo, s_hi) - z) / jnp.abs(drop), 0.0, 1.0)
+    wet_x = jnp.where((z < s_lo) & (z < s_hi), 1.0, jnp.clip(cross, THETA_MIN, 1.0))
+    w = -(psi[1:] - psi[:-1]) / (wet_x * dx)  # (nx, nz+1)
     return u, w
