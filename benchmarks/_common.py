@@ -7,6 +7,7 @@ import json
 import os
 import platform
 import statistics
+import subprocess
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -20,11 +21,25 @@ RESULTS = Path(os.environ.get("PLUNGERJAX_BENCH_RESULTS", Path(__file__).resolve
 SHARED_DATA = Path(os.environ.get("PLUNGERJAX_SHARED_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
 
 
+def commit() -> str:
+    """The checkout's commit (short hash), '+dirty' with uncommitted changes to tracked
+    files, 'unknown' outside a git checkout."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=root, capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
+
+
 def machine() -> dict:
     dev = jax.devices()[0]
     return {"jax": jax.__version__, "backend": jax.default_backend(), "device": str(dev.device_kind),
             "cpu_count": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "commit": commit()}
 
 
 def block(tree):

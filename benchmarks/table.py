@@ -211,6 +211,20 @@ def pressure_solve_table(d) -> list[str]:
     return rows
 
 
+def slow_tests_table(d) -> list[str]:
+    m, c = d["machine"], d["counts"]
+    rows = [f"Slow validation beyond CI (`pytest -m slow`, `benchmarks/slow_tests.py`; {m['cpu_count']} cores, "
+            f"{m['date'][:10]}, {d['wall_s'] / 60:.0f} min): "
+            + ", ".join(f"{n} {k}" for k, n in c.items() if n) + "."]
+    bad = [t for t in d["tests"] if t["outcome"] in ("failed", "error")]
+    if bad:
+        rows += ["", "| test | outcome | seconds | message |", "|---|---|---|---|"]
+        for t in bad:
+            msg = t["message"].splitlines()[0].replace("|", "/") if t["message"] else ""
+            rows.append(f"| {t['test']} | {t['outcome']} | {t['seconds']:.0f} | {msg} |")
+    return rows
+
+
 def cost_growth_table(d) -> list[str]:
     m = d["machine"]
 
@@ -319,7 +333,7 @@ def tables() -> str:
                      ("physics_switches", physics_switches_table), ("pressure_solve", pressure_solve_table), ("roofline", roofline_table),
                      ("cost_growth", cost_growth_table), ("gradient_cost", gradient_cost_table),
                      ("gradient_cost_paper", gradient_paper_table),
-                     ("work_precision", work_precision_table)):
+                     ("work_precision", work_precision_table), ("slow_tests", slow_tests_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]
