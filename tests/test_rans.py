@@ -85,6 +85,25 @@ def test_outlet_passes_a_solitary_wave():
     assert r["outflow_volume"] > 0.9 * 0.03 * 0.1 * 1.37  # the wave's mass left
 
 
+def test_solitary_start_moves_the_surface_faces_with_the_water():
+    """The potential-flow start (rans/initial.py): the x-face the crest's surface crosses
+    half-way carries the water's velocity, continuous with the face below (the whole-
+    face flux counted the dry half as moving at the celerity: ~0.73 m/s against 0.32)."""
+    import jax
+
+    from plungerjax.rans.initial import solitary_velocity
+    from plungerjax.waves import solitary_celerity, solitary_surface
+
+    A, h, dx, dz = 0.0325, 0.1, 0.01, 0.005  # the crest's surface at 0.1325 m: half-way up row 26
+    c = solitary_celerity(A, h)
+    u, _ = jax.jit(lambda: solitary_velocity(lambda x: solitary_surface(x, A, h, 1.0), c, h, 200, 32, dx, dz,
+                                              jnp.float64, 1e-12))()
+    crest = np.asarray(u)[100]  # the face at x = 1.0 m
+    assert crest[27] == pytest.approx(float(c))  # dry: extended later (the wave's frame at rest)
+    below, half_wet = crest[25], crest[26]
+    assert 0.25 < below < 0.4 and abs(half_wet / below - 1) < 0.05
+
+
 def test_vented_air_is_connected_to_the_atmosphere():
     """Flood fill: a bubble is enclosed, air reaching the top through a channel is vented,
     and a closed face (the box) cuts the connection."""
