@@ -43,7 +43,9 @@ TOL, TOL32, MAXITER = 1e-8, 1e-6, 20000
 
 
 def case_ii_systems(resolution, times):
-    """{t: (stencil, rhs, warm start, pressure cells)} of Case II's phi0 solve at times t."""
+    """(plan, {t: system}) of Case II's phi0 solve at times t; a system: its stencil,
+    right-hand side, warm start (the state's phi), unknown and enclosed-air cell counts and
+    the box bottom."""
     scene = pj.from_name("L10H10P3")
     plan = pj.plan(scene, "rans", resolution=resolution, precision="float64", t_end=max(times))
     solver = get_solver("rans", scene, plan)

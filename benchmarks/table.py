@@ -330,7 +330,8 @@ def tables() -> str:
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
                      ("sweep_speed", sweep_table), ("stability", stability_table),
-                     ("physics_switches", physics_switches_table), ("pressure_solve", pressure_solve_table), ("roofline", roofline_table),
+                     ("physics_switches", physics_switches_table), ("pressure_solve", pressure_solve_table),
+                     ("roofline", roofline_table),
                      ("cost_growth", cost_growth_table), ("gradient_cost", gradient_cost_table),
                      ("gradient_cost_paper", gradient_paper_table),
                      ("work_precision", work_precision_table), ("slow_tests", slow_tests_table)):

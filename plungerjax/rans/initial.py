@@ -74,14 +74,10 @@ def solitary_velocity(eta_fn, c, depth, nx, nz, dx, dz, dtype, tol):
     # flux psi_s - psi_below passes through its wet part alone (theta dz, the ghost-fluid
     # distance above): dividing by the whole face's dz would count its dry part as moving
     # with the wave (u = c in the wave's frame of rest), a crest face ~3x too fast.
-    wet = jnp.clip((surface[:, None] - Z[:, :-1]) / dz, THETA_MIN, 1.0)
-    u = c + (psi[:, 1:] - psi[:, :-1]) / (wet * dz)  # (nx+1, nz)
+    u = c + (psi[:, 1:] - psi[:, :-1]) / (theta_up[:, :-1] * dz)  # (nx+1, nz)
     # w on the z-faces: likewise over the wet part of a face the surface crosses, the
-    # surface linear between the corners
+    # surface linear between the corners (1 where it is above both)
     s_lo, s_hi = surface[:-1, None], surface[1:, None]
-    z = Z[:-1]
-    drop = jnp.where(jnp.abs(s_lo - s_hi) > 1e-12, s_lo - s_hi, 1e-12)
-    cross = jnp.clip((jnp.maximum(s_lo, s_hi) - z) / jnp.abs(drop), 0.0, 1.0)
-    wet_x = jnp.where((z < s_lo) & (z < s_hi), 1.0, jnp.clip(cross, THETA_MIN, 1.0))
+    wet_x = jnp.clip((jnp.maximum(s_lo, s_hi) - Z[:-1]) / jnp.maximum(jnp.abs(s_lo - s_hi), 1e-12), THETA_MIN, 1.0)
     w = -(psi[1:] - psi[:-1]) / (wet_x * dx)  # (nx, nz+1)
     return u, w
