@@ -1,0 +1,90 @@
+"""Does the SPH box reach the bottom? A case with the dynamic box (default Case III,
+L10H18P3: the deepest of the three, the longest squeeze), coarse, float32, run as an
+ensemble per scheme variant. The members differ only in t_end: the plan sizes the domain
+for the far-wall reflection to miss every gauge until t_end, so the particle count, the
+sort order and with them the float32 round-off differ, while the water near the box
+sees the same physics until t_end. The last 2-3 particle rows under the box either drain
+or jam (a static film: the box rests on it), and which one happens is sensitive to that
+round-off, so a single run says little: the ensemble gives the share that reach the gap
+of one particle spacing (the paper's SPH stop, `plan.stop_length`).
+
+Per run: the stop time (first time the gap is below dp), whether the box is held at the
+end, the final gap, the gap every 0.1 s, the run's wall time.
+
+    python benchmarks/sph_bottom_stop.py [--case L10H18P3] [--t-ends 1.0,1.1,1.2,1.3,1.5]
+        [--variants "paper;alpha=0.02;alpha=0;delta=0.1"]
+
+A variant is `paper` (the paper's scheme: alpha = 0.07, no density diffusion) or
+`;`-separated items `alpha=X` (Monaghan's alpha, a differentiable parameter) and
+`delta=Y` (the delta-SPH option, `--density-diffusion`), comma-joined to combine them.
+Writes benchmarks/results/sph_bottom_stop.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from _common import write
+
+import plungerjax as pj
+from plungerjax import validation as v
+from plungerjax.simulate import run
+
+
+def parse_variant(text: str) -> dict:
+    """'paper' -> {}; 'alpha=0.02,delta=0.1' -> {'alpha': 0.02, 'delta': 0.1}."""
+    if text.strip() == "paper":
+        return {}
+    out = {}
+    for item in text.split(","):
+        key, _, value = item.partition("=")
+        if key.strip() not in ("alpha", "delta"):
+            raise SystemExit(f"--variants: {item!r}: known items are alpha=X and delta=Y (or 'paper')")
+        out[key.strip()] = float(value)
+    return out
+
+
+def one(case: str, variant: dict, t_end: float) -> dict:
+    scene = pj.from_name(case)
+    switches = {"density_diffusion": variant["delta"]} if "delta" in variant else {}
+    solver, plan, params = v.sph_setup(scene, t_end, "coarse", "float32", **switches)
+    if "alpha" in variant:
+        params = eqx.tree_at(lambda p: p.alpha, params, jnp.asarray(variant["alpha"], params.alpha.dtype))
+    t0 = time.perf_counter()
+    state, obs, _ = run(solver, params, plan, progress=False)
+    wall = time.perf_counter() - t0
+    z = np.asarray(obs.z, float)
+    every = max(1, int(round(0.1 / plan.output_dt)))
+    held = bool(float(state.body.held) == 1.0)
+    rec = {"t_end": t_end, "domain_length_m": plan.length, "water_particles": solver.n_water,
+           "held": held, "t_stop_s": float(state.body.t_stop) if held else None, "final_gap_mm": float(1e3 * z[-1]),
+           "gap_every_0.1s_mm": [round(float(1e3 * g), 2) for g in z[::every]], "wall_s": wall}
+    print(case, variant or "paper", rec, flush=True)
+    return rec
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", default="L10H18P3")
+    ap.add_argument("--t-ends", default="1.0,1.1,1.2,1.3,1.5")
+    ap.add_argument("--variants", default="paper;alpha=0.02;alpha=0;delta=0.1")
+    a = ap.parse_args()
+    t_ends = [float(t) for t in a.t_ends.split(",")]
+    plan = pj.plan(pj.from_name(a.case), "sph", resolution="coarse", precision="float32", t_end=t_ends[0])
+    results = {}
+    for name in a.variants.split(";"):
+        runs = [one(a.case, parse_variant(name), t) for t in t_ends]
+        stops = [r["t_stop_s"] for r in runs if r["held"]]
+        results[name] = {"runs": runs, "reached": len(stops), "members": len(runs),
+                         "t_stop_median_s": float(np.median(stops)) if stops else None,
+                         "jammed_gaps_mm": [round(r["final_gap_mm"], 1) for r in runs if not r["held"]]}
+    write("sph_bottom_stop", {"case": a.case, "resolution": "coarse", "precision": "float32", "dp_m": plan.dp,
+                              "stop_length_m": plan.stop_length, "variants": results})
+
+
+if __name__ == "__main__":
+    main()
