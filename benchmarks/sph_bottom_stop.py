@@ -1,5 +1,5 @@
 """Does the SPH box reach the bottom? A case with the dynamic box (default Case III,
-L10H18P3: the deepest of the three, the longest squeeze), coarse, float32, run as an
+L10H18P3: the deepest of the three, the longest squeeze), float32 (coarse by default), run as an
 ensemble per scheme variant. The members differ only in t_end: the plan sizes the domain
 for the far-wall reflection to miss every gauge until t_end, so the particle count, the
 sort order and with them the float32 round-off differ, while the water near the box
@@ -11,13 +11,13 @@ of one particle spacing (the paper's SPH stop, `plan.stop_length`).
 Per run: the stop time (first time the gap is below dp), whether the box is held at the
 end, the final gap, the gap every 0.1 s, the run's wall time.
 
-    python benchmarks/sph_bottom_stop.py [--case L10H18P3] [--t-ends 1.0,1.1,1.2,1.3,1.5]
+    python benchmarks/sph_bottom_stop.py [--case L10H18P3] [--resolution coarse] [--t-ends 1.0,1.1,1.2,1.3,1.5]
         [--variants "paper;alpha=0.02;alpha=0;delta=0.1"]
 
 A variant is `paper` (the paper's scheme: alpha = 0.07, no density diffusion) or
 `;`-separated items `alpha=X` (Monaghan's alpha, a differentiable parameter) and
 `delta=Y` (the delta-SPH option, `--density-diffusion`), comma-joined to combine them.
-Writes benchmarks/results/sph_bottom_stop.json.
+Writes benchmarks/results/sph_bottom_stop_<resolution>.json.
 """
 
 from __future__ import annotations
@@ -48,10 +48,10 @@ def parse_variant(text: str) -> dict:
     return out
 
 
-def one(case: str, variant: dict, t_end: float) -> dict:
+def one(case: str, variant: dict, t_end: float, resolution: str) -> dict:
     scene = pj.from_name(case)
     switches = {"density_diffusion": variant["delta"]} if "delta" in variant else {}
-    solver, plan, params = v.sph_setup(scene, t_end, "coarse", "float32", **switches)
+    solver, plan, params = v.sph_setup(scene, t_end, resolution, "float32", **switches)
     if "alpha" in variant:
         params = eqx.tree_at(lambda p: p.alpha, params, jnp.asarray(variant["alpha"], params.alpha.dtype))
     t0 = time.perf_counter()
@@ -70,19 +70,20 @@ def one(case: str, variant: dict, t_end: float) -> dict:
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--case", default="L10H18P3")
+    ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--t-ends", default="1.0,1.1,1.2,1.3,1.5")
     ap.add_argument("--variants", default="paper;alpha=0.02;alpha=0;delta=0.1")
     a = ap.parse_args()
     t_ends = [float(t) for t in a.t_ends.split(",")]
-    plan = pj.plan(pj.from_name(a.case), "sph", resolution="coarse", precision="float32", t_end=t_ends[0])
+    plan = pj.plan(pj.from_name(a.case), "sph", resolution=a.resolution, precision="float32", t_end=t_ends[0])
     results = {}
     for name in a.variants.split(";"):
-        runs = [one(a.case, parse_variant(name), t) for t in t_ends]
+        runs = [one(a.case, parse_variant(name), t, a.resolution) for t in t_ends]
         stops = [r["t_stop_s"] for r in runs if r["held"]]
         results[name] = {"runs": runs, "reached": len(stops), "members": len(runs),
                          "t_stop_median_s": float(np.median(stops)) if stops else None,
                          "jammed_gaps_mm": [round(r["final_gap_mm"], 1) for r in runs if not r["held"]]}
-    write("sph_bottom_stop", {"case": a.case, "resolution": "coarse", "precision": "float32", "dp_m": plan.dp,
+    write(f"sph_bottom_stop_{a.resolution}", {"case": a.case, "resolution": a.resolution, "precision": "float32", "dp_m": plan.dp,
                               "stop_length_m": plan.stop_length, "variants": results})
 
 

@@ -91,6 +91,19 @@ def sph_cases_table(d) -> list[str]:
     return rows
 
 
+def sph_bottom_stop_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Does the SPH box reach the bottom? {d['case']}, dynamic box, {d['resolution']} (dp = "
+            f"{1e3 * d['dp_m']:.0f} mm), {d['precision']}, an ensemble per variant whose members differ only in t_end "
+            f"(domain length, so round-off) ({m['cpu_count']} cores, {m['date'][:10]}; `benchmarks/sph_bottom_stop.py`):",
+            "", "| variant | reached a gap < dp | stop times [s] | jammed at gap [mm] |", "|---|---|---|---|"]
+    for name, r in d["variants"].items():
+        stops = ", ".join(f"{x['t_stop_s']:.3f}" for x in r["runs"] if x["held"]) or "-"
+        jams = ", ".join(f"{g:.1f}" for g in r["jammed_gaps_mm"]) or "-"
+        rows.append(f"| {name} | {r['reached']} of {r['members']} | {stops} | {jams} |")
+    return rows
+
+
 def sweep_table(d) -> list[str]:
     m = d["machine"]
     rows = [f"Sweeps, a vmapped batch of 8 drop heights against 8 single runs, Case II, {d['resolution']}, "
@@ -329,6 +342,7 @@ def tables() -> str:
     for name, fn in (("grid_speed", speed_table), ("grid_validation", validation_table), ("sph_speed", sph_speed_table),
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
+                     ("sph_bottom_stop_coarse", sph_bottom_stop_table), ("sph_bottom_stop_paper", sph_bottom_stop_table),
                      ("sweep_speed", sweep_table), ("stability", stability_table),
                      ("physics_switches", physics_switches_table), ("pressure_solve", pressure_solve_table),
                      ("roofline", roofline_table),
