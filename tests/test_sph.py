@@ -371,6 +371,25 @@ def test_the_papers_cases_reach_the_bottom_with_a_dynamic_box(name):
     assert abs(vol[-1] / vol[0] - 1) < 0.01
 
 
+@SLOW
+def test_density_diffusion_drains_the_film_under_the_case_iii_box():
+    """The paper's scheme can jam the last 2-3 particle rows under the Case III box (their
+    continuity densities are frozen noise: benchmarks/sph_bottom_stop.py, 2 of 5 coarse
+    runs reach the bottom); delta-SPH 0.1 smooths that noise, and the box reaches a gap
+    below dp well before the paper scheme's fastest member (0.879 s; delta-SPH's five:
+    0.647-0.665 s). A member the ensemble did not have (t_end 0.9: another domain, so other
+    round-off); the other claims of the dynamic-box test hold too. A claim of the coarse
+    spacing only: at the paper's, delta-SPH's box jams too (9.7 mm, README)."""
+    scene = pj.from_name("L10H18P3")
+    solver, plan, params = v.sph_setup(scene, 0.9, "coarse", "float32", density_diffusion=0.1)
+    state, obs, _ = run(solver, params, plan, progress=False)
+    assert float(state.body.held) == 1.0 and 0.1 < float(state.body.t_stop) < 0.75
+    assert 0 < float(state.body.z) < plan.stop_length
+    assert float(solver.inside_box(state)) == 0 and float(solver.escaped(state)) == 0
+    vol = np.asarray(obs.water_volume)
+    assert abs(vol[-1] / vol[0] - 1) < 0.01
+
+
 @pytest.mark.parametrize("name", [pytest.param("L10H10M3", marks=SLOW), "L10H10P3",
                                   pytest.param("L10H18P3", marks=SLOW)])
 def test_the_papers_cases_with_the_box_prescribed_from_a_trajectory(name, tmp_path):
