@@ -35,11 +35,40 @@ def commit() -> str:
     return head + ("+dirty" if dirty else "")
 
 
+def host_reference(repeats: int = 9) -> dict:
+    """This host's speed now, from a fixed workload timed in this process (median of
+    repeats, compile apart): a float32 matmul of 1024 x 1024 (FLOP-bound, GFLOP/s) and a
+    float32 update y = a x + y over 2^24 elements (memory-bound: 3 x 64 MiB moved, GB/s).
+    The shared 2-core machine these benchmarks run on has measured the same grid step
+    1.9x slower on one day than two days before with every part of the step slower alike;
+    timings from different runs compare through the ratio to this reference."""
+    import jax.numpy as jnp
+
+    n, m = 1024, 2**24
+    a = jnp.ones((n, n), jnp.float32)
+    x, y = jnp.ones(m, jnp.float32), jnp.ones(m, jnp.float32)
+    matmul = jax.jit(lambda p: p @ p)
+    axpy = jax.jit(lambda u, v: 1.0001 * u + v)
+
+    def median_of(fn, *args):
+        block(fn(*args))
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            block(fn(*args))
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times)
+
+    t_mm, t_ax = median_of(matmul, a), median_of(axpy, x, y)
+    return {"matmul_GFLOP_per_s": 2.0 * n**3 / t_mm / 1e9, "axpy_GB_per_s": 3 * 4 * m / t_ax / 1e9}
+
+
 def machine() -> dict:
     dev = jax.devices()[0]
     return {"jax": jax.__version__, "backend": jax.default_backend(), "device": str(dev.device_kind),
             "cpu_count": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "commit": commit()}
+            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "commit": commit(),
+            "host_reference": host_reference()}
 
 
 def block(tree):

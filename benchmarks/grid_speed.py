@@ -7,6 +7,7 @@ CG iterations per step (three solves: phi0, phi1 and the exact-volume solve); an
 split of a step among turbulence, connectivity (the flood fill that finds enclosed air),
 momentum advection, the pressure solve (with the box coupling) and VOF, each part jitted
 alone on the same state (median of repeats). Ratios: float64 over float32 (same process).
+The host's speed (`_common.host_reference`) at the start and at the end (in `machine`).
 
     python benchmarks/grid_speed.py [--window 0.05] [--repeats 3]   # -> results/grid_speed.json
 """
@@ -21,7 +22,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import compile_and_time, median_call, write  # noqa: E402
+from _common import compile_and_time, host_reference, median_call, write  # noqa: E402
 from jax import lax  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
@@ -103,7 +104,7 @@ def main():
     ap.add_argument("--window", type=float, default=0.05, help="simulated seconds timed per repeat")
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
-    out = {"case": "L10H10P3", "resolution": "paper", "precisions": {}}
+    out = {"case": "L10H10P3", "resolution": "paper", "host_reference_start": host_reference(), "precisions": {}}
     for p in ("float32", "float64"):
         out["precisions"][p] = one_precision(p, a.window, a.repeats)
         print(p, out["precisions"][p], flush=True)

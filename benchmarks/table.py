@@ -29,8 +29,20 @@ def speed_table(d) -> list[str]:
                                for k in ("turbulence", "connectivity", "momentum_advection", "pressure_and_box", "vof"))
                     + f" | {1e3 * s['whole_step']:.1f} |")
     rows.append("")
-    rows.append(f"float64 / float32 wall time: {d['ratio_float64_over_float32']:.2f}.")
+    rows.append(f"float64 / float32 wall time: {d['ratio_float64_over_float32']:.2f}." + host_speed(d))
     return rows
+
+
+def host_speed(d) -> str:
+    """The host's speed during a benchmark (`_common.host_reference`: start and end where
+    both were measured), as a sentence; '' for results measured before it was recorded."""
+    refs = [r for r in (d.get("host_reference_start"), d["machine"].get("host_reference")) if r]
+    if not refs:
+        return ""
+    mm = " to ".join(f"{r['matmul_GFLOP_per_s']:.0f}" for r in refs)
+    bw = " to ".join(f"{r['axpy_GB_per_s']:.1f}" for r in refs)
+    return (f" The host meanwhile (`_common.host_reference`, start to end): float32 matmul {mm} GFLOP/s, "
+            f"vector update {bw} GB/s.")
 
 
 def validation_table(d, title="Grid solver validation at the {res} grid, float64 (`benchmarks/grid_validation.py`):"
@@ -62,7 +74,7 @@ def sph_speed_table(d) -> list[str]:
     q = d["ratios"]
     rows += ["", f"float64 / float32 time: {q['float64_over_float32_time']:.2f}. Per CPU-second (float32) against the "
              f"issue's reference points: {q['ours_over_pysph']:.2f}x PySPH (2.0e5), {q['ours_over_jax_sph']:.2f}x "
-             f"jax-sph (1e5), {q['ours_over_dualsphysics_cpu']:.2f}x DualSPHysics 5.4 CPU (1.3e6)."]
+             f"jax-sph (1e5), {q['ours_over_dualsphysics_cpu']:.2f}x DualSPHysics 5.4 CPU (1.3e6)." + host_speed(d)]
     if "pysph_dam_break" in d:
         o, p = d["dam_break_like_pysph"], d["pysph_dam_break"]
         rows += ["", f"Measured here on PySPH's own 2D dam break (1 m x 2 m column, 4 m tank): ours {o['particles']} "
