@@ -17,22 +17,28 @@ end, the final gap, the gap every 0.1 s, the run's wall time.
 A variant is `paper` (the paper's scheme: alpha = 0.07, no density diffusion) or
 `;`-separated items `alpha=X` (Monaghan's alpha, a differentiable parameter) and
 `delta=Y` (the delta-SPH option, `--density-diffusion`), comma-joined to combine them.
-Writes benchmarks/results/sph_bottom_stop_<resolution>.json.
+Writes benchmarks/results/sph_bottom_stop_<resolution>.json (`--keep`: the variants of the
+last one that this run does not redo stay, each with the date and commit it was measured at).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from datetime import datetime, timezone
 
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from _common import write
+from _common import commit, earlier, write
 
 import plungerjax as pj
 from plungerjax import validation as v
 from plungerjax.simulate import run
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
 def parse_variant(text: str) -> dict:
@@ -73,14 +79,18 @@ def main():
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--t-ends", default="1.0,1.1,1.2,1.3,1.5")
     ap.add_argument("--variants", default="paper;alpha=0.02;alpha=0;delta=0.1")
+    ap.add_argument("--keep", action="store_true",
+                    help="keep the variants of the last JSON at this resolution that this run does not redo")
     a = ap.parse_args()
     t_ends = [float(t) for t in a.t_ends.split(",")]
     plan = pj.plan(pj.from_name(a.case), "sph", resolution=a.resolution, precision="float32", t_end=t_ends[0])
-    results = {}
+    last = earlier(f"sph_bottom_stop_{a.resolution}") if a.keep else {}
+    results = {k: {"measured": last["machine"]["date"], "commit": last["machine"].get("commit"), **r}
+               for k, r in last.get("variants", {}).items()}
     for name in a.variants.split(";"):
         runs = [one(a.case, parse_variant(name), t, a.resolution) for t in t_ends]
         stops = [r["t_stop_s"] for r in runs if r["held"]]
-        results[name] = {"runs": runs, "reached": len(stops), "members": len(runs),
+        results[name] = {"measured": _now(), "commit": commit(), "runs": runs, "reached": len(stops), "members": len(runs),
                          "t_stop_median_s": float(np.median(stops)) if stops else None,
                          "jammed_gaps_mm": [round(r["final_gap_mm"], 1) for r in runs if not r["held"]]}
     write(f"sph_bottom_stop_{a.resolution}", {"case": a.case, "resolution": a.resolution, "precision": "float32", "dp_m": plan.dp,
