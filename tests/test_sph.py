@@ -342,7 +342,8 @@ def test_reverse_mode_keeps_particle_arrays_not_pair_arrays_per_step():
 
 # -- the paper's cases, both box modes -------------------------------------------------------
 _DYNAMIC = {}
-T_END = {"L10H10M3": 0.45, "L10H10P3": 0.45, "L10H18P3": 0.9}  # past each coarse stop time
+T_END = {"L10H10M3": 0.45, "L10H10P3": 0.45, "L10H18P3": 0.9}  # past each coarse stop time (Case III's
+# box, when its film drains, stops at 0.88-0.91 s and in 3 of 5 runs jams: benchmarks/sph_bottom_stop.py)
 SLOW = pytest.mark.slow  # beyond CI's budget; run by benchmarks/sph_cases.py --tests
 
 
