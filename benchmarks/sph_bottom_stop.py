@@ -85,6 +85,8 @@ def main():
     t_ends = [float(t) for t in a.t_ends.split(",")]
     plan = pj.plan(pj.from_name(a.case), "sph", resolution=a.resolution, precision="float32", t_end=t_ends[0])
     last = earlier(f"sph_bottom_stop_{a.resolution}") if a.keep else {}
+    if last and last["case"] != a.case:
+        raise SystemExit(f"--keep: the last JSON holds {last['case']}, not {a.case}: nothing to keep")
     results = {k: {"measured": last["machine"]["date"], "commit": last["machine"].get("commit"), **r}
                for k, r in last.get("variants", {}).items()}
     for name in a.variants.split(";"):
