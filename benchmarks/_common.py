@@ -50,24 +50,20 @@ def host_reference(repeats: int = 9) -> dict:
     matmul = jax.jit(lambda p: p @ p)
     axpy = jax.jit(lambda u, v: 1.0001 * u + v)
 
-    def median_of(fn, *args):
-        block(fn(*args))
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            block(fn(*args))
-            times.append(time.perf_counter() - t0)
-        return statistics.median(times)
-
-    t_mm, t_ax = median_of(matmul, a), median_of(axpy, x, y)
+    t_mm, t_ax = median_call(matmul, a, repeats=repeats), median_call(axpy, x, y, repeats=repeats)
     return {"matmul_GFLOP_per_s": 2.0 * n**3 / t_mm / 1e9, "axpy_GB_per_s": 3 * 4 * m / t_ax / 1e9}
+
+
+def now() -> str:
+    """The UTC time to the second, ISO 8601 (when a result was measured)."""
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
 def machine() -> dict:
     dev = jax.devices()[0]
     return {"jax": jax.__version__, "backend": jax.default_backend(), "device": str(dev.device_kind),
             "cpu_count": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "commit": commit(),
+            "date": now(), "commit": commit(),
             "host_reference": host_reference()}
 
 

@@ -25,7 +25,6 @@ benchmarks, item 5).
 from __future__ import annotations
 
 import argparse
-from datetime import datetime, timezone
 
 import jax
 
@@ -33,7 +32,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, earlier, memory_bytes, save_figure, write
+from _common import RESULTS, compile_and_time, earlier, memory_bytes, now, save_figure, write
 from jax import lax
 
 import plungerjax as pj
@@ -170,7 +169,7 @@ def main():
     outs = [4, 8, 16] if a.quick else [5, 10, 20, 40]
     batches = [1, 2, 4] if a.quick else [1, 2, 4, 8]
     out = _earlier(parts)
-    today = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    today = now()
     for name in ("rans", "sph") if "size" in parts else ():
         pts = []
         for f in factors:

@@ -19,13 +19,12 @@ from __future__ import annotations
 
 import argparse
 import time
-from datetime import datetime, timezone
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from _common import SHARED_DATA, earlier, holds, write  # noqa: E402
+from _common import SHARED_DATA, earlier, holds, now, write  # noqa: E402
 
 from plungerjax import validation as v  # noqa: E402
 
@@ -64,10 +63,6 @@ def claims(res: str) -> list:
     ]
 
 
-def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="coarse preset (smoke test)")
@@ -85,7 +80,7 @@ def main() -> None:
         r = fn()
         checks = {m: {"value": r[m], "bound": b, "kind": k, "holds": holds(r[m], b, k)} for m, (b, k) in bounds.items()}
         out["cases"][name] = {"metrics": r, "claims": checks, "wall_s": time.perf_counter() - t0,
-                              "measured": _now()}
+                              "measured": now()}
         print(f"{name}: {r}  ({time.perf_counter() - t0:.0f} s)", flush=True)
         _write(out, args)  # after each case: a long run keeps what it has
     if not only or "convergence" in only:
@@ -96,7 +91,7 @@ def main() -> None:
         order = min(r["orders_amplitude_rms_error"])
         out["cases"]["solitary_convergence"] = {"metrics": r, "claims": {
             "orders_amplitude_rms_error": {"value": order, "bound": 1.0, "kind": ">=", "holds": order >= 1.0}},
-            "wall_s": time.perf_counter() - t0, "measured": _now()}
+            "wall_s": time.perf_counter() - t0, "measured": now()}
         print(f"convergence: {r}", flush=True)
     _write(out, args)
 

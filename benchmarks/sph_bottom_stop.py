@@ -25,20 +25,15 @@ from __future__ import annotations
 
 import argparse
 import time
-from datetime import datetime, timezone
 
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from _common import commit, earlier, write
+from _common import commit, earlier, now, write
 
 import plungerjax as pj
 from plungerjax import validation as v
 from plungerjax.simulate import run
-
-
-def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
 def parse_variant(text: str) -> dict:
@@ -92,7 +87,7 @@ def main():
     for name in a.variants.split(";"):
         runs = [one(a.case, parse_variant(name), t, a.resolution) for t in t_ends]
         stops = [r["t_stop_s"] for r in runs if r["held"]]
-        results[name] = {"measured": _now(), "commit": commit(), "runs": runs, "reached": len(stops), "members": len(runs),
+        results[name] = {"measured": now(), "commit": commit(), "runs": runs, "reached": len(stops), "members": len(runs),
                          "t_stop_median_s": float(np.median(stops)) if stops else None,
                          "jammed_gaps_mm": [round(r["final_gap_mm"], 1) for r in runs if not r["held"]]}
     write(f"sph_bottom_stop_{a.resolution}", {"case": a.case, "resolution": a.resolution, "precision": "float32", "dp_m": plan.dp,
