@@ -19,7 +19,8 @@ Variants: grid laminar and k-epsilon; SPH the paper scheme, the Wendland kernel 
 delta-SPH (0.1). Resolutions: spacings of the paper's (grid dx 5 mm, dz 2.5 mm; SPH
 dp 4 mm) times the factors below; factor 1 is the paper's setting (marked on the charts).
 
-The SPH paper spacing on (c) is not run (~370 s per simulated second here).
+(c) runs SPH at the paper spacing too (since the pair lists, ~110 s per simulated second
+in float32 here; it was ~370 before them and was left out).
 
 Cost: (c) times the whole rollout, compile apart (`compile_and_time`, one run); (a), (b),
 (d) time a window of steps from the initial state (compile apart, median of repeats) and
@@ -57,7 +58,7 @@ FACTORS = {"rans": [2.83, 2.0, 1.41, 1.0], "sph": [2.5, 2.0, 1.5, 1.0]}
 # the grid's box front must fall on a cell face (L / dx whole: 5, 7, 10, 14, 20 cells); at
 # x2.83 and x1.41 (7.07 and 14.1 cells) the gauge error was 0.51 and 0.56, against 0.22 and
 # 0.17 at x4 and x2 (a sliver column in front of the box)
-FACTORS_CASE_II = {"rans": [4.0, 20 / 7, 2.0, 20 / 14, 1.0], "sph": [3.0, 2.5, 2.0, 1.5]}
+FACTORS_CASE_II = {"rans": [4.0, 20 / 7, 2.0, 20 / 14, 1.0], "sph": [3.0, 2.5, 2.0, 1.5, 1.0]}
 REFERENCE_FACTOR = 1.0
 LINE_COLOURS = [f"{'grid' if s == 'rans' else 'SPH'} {v}" for s, vs in VARIANTS.items() for v in vs]
 CASE_T_END = 1.0
@@ -201,7 +202,7 @@ def main():
     ap.add_argument("--quick", action="store_true", help="two coarse resolutions, one variant each (minutes)")
     ap.add_argument("--chart-only", action="store_true")
     ap.add_argument("--case-ii-sph-variants", default=",".join(VARIANTS["sph"]),
-                    help="SPH variants run on (c) (each costs ~5 min over its four spacings)")
+                    help="SPH variants run on (c) (each ~8 min over its five spacings, float32 and float64)")
     ap.add_argument("--case-ii-skip", default="", help="lines of (c) not run, comma list like 'grid laminar float64'")
     a = ap.parse_args()
     path = RESULTS / "work_precision.json"
