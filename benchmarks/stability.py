@@ -15,7 +15,11 @@ guard admits) and, for SPH, the Mach headroom 0.3 / max
 (|v| / c0) (not a dt limit: c0 is the plan's) and the density headroom.
 
     python benchmarks/stability.py [--quick] [--solvers rans,sph] [--resolutions coarse]
-        [--starts A,B] [--densities A,B] [--dt-scales A,B] [--t-end T]
+        [--starts A,B] [--densities A,B] [--dt-scales A,B] [--t-end T] [--add]
+
+`--add` merges the new members into the committed map of the same solver and resolution
+(same t_end; a member of the same dt multiple, drop and density is replaced), so a map can
+grow by a few multiples without rerunning the others.
 
 The committed maps: both solvers coarse over the full grid (grid dt x 1, 2, 3; SPH x 1-4,
 the plan admits dt_scale <= 4), and at the paper preset a corner subset (drops -3 and +10
@@ -81,6 +85,33 @@ def stability_map(solver: str, resolution: str, dt_scales, starts, densities, t_
             "starts": list(starts), "densities": list(densities), "members": rows}
 
 
+def committed_map(solver: str, resolution: str, t_end: float) -> dict | None:
+    """The committed map of a solver and resolution, its members tagged with the run that
+    made them (for --add; it must have run to the same t_end)."""
+    path = RESULTS / "stability.json"
+    if not path.exists():
+        return None
+    data = json.loads(path.read_text())
+    old = next((m for m in data["maps"] if (m["solver"], m["resolution"]) == (solver, resolution)), None)
+    if old is not None and old["t_end"] != t_end:
+        raise SystemExit(f"--add: the committed {solver} {resolution} map ran to t_end = {old['t_end']} s, "
+                         f"this one would run to {t_end} s; rerun it whole instead")
+    run = {k: data["machine"].get(k) for k in ("date", "commit")}
+    return old and {**old, "members": [{"run": run, **r} for r in old["members"]]}
+
+
+def merged(new: dict, old: dict | None) -> dict:
+    """`new`'s members added to `old` (a member of the same dt multiple, drop and density
+    replaced by the new one)."""
+    if old is None:
+        return new
+    key = lambda r: (r["dt_scale"], r["start"], r["density"])  # noqa: E731
+    fresh = {key(r) for r in new["members"]}
+    members = sorted([r for r in old["members"] if key(r) not in fresh] + new["members"], key=key)
+    axes = {"dt_scales": "dt_scale", "starts": "start", "densities": "density"}
+    return {**new, **{k: sorted({r[f] for r in members}) for k, f in axes.items()}, "members": members}
+
+
 def table1_margins() -> dict:
     """Per Table 1 test and solver: the margins of the coarse Table 1 sweep (docstring)."""
     out = {}
@@ -143,7 +174,11 @@ def main() -> None:
     ap.add_argument("--solvers", default="rans,sph")
     ap.add_argument("--resolutions", default="coarse")
     ap.add_argument("--t-end", type=float, default=0.8, help="simulated time [s] (impact and stop: 0.8)")
+    ap.add_argument("--add", action="store_true", help="merge into the committed map of the same solver and "
+                                                       "resolution instead of replacing it")
     args = ap.parse_args()
+    if args.add and args.quick:
+        ap.error("--add merges into the committed maps; --quick writes its own")
     if args.chart_only:
         chart(json.loads((RESULTS / "stability.json").read_text())["maps"], RESULTS / "stability.png")
         return
@@ -153,8 +188,9 @@ def main() -> None:
     starts = [float(v) for v in args.starts.split(",")] if args.starts else starts
     scales = [float(v) for v in args.dt_scales.split(",")] if args.dt_scales else scales
     densities = [float(v) for v in args.densities.split(",")] if args.densities else densities
-    maps = [stability_map(s, r, scales, starts, densities, t_end)
-            for s in args.solvers.split(",") for r in args.resolutions.split(",")]
+    pairs = [(s, r) for s in args.solvers.split(",") for r in args.resolutions.split(",")]
+    kept = {p: committed_map(*p, t_end) for p in pairs} if args.add else {}  # checked before any run
+    maps = [merged(stability_map(s, r, scales, starts, densities, t_end), kept.get((s, r))) for s, r in pairs]
     RESULTS.mkdir(parents=True, exist_ok=True)
     old = RESULTS / "stability.json"
     if old.exists() and not args.quick:  # keep the maps of the solvers not rerun

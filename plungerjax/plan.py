@@ -72,7 +72,8 @@ SOLVERS = ("rans", "sph", "hydrostatic")
 CFL_GRID = 0.5
 SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
 PAPER_DENSITY, HEAVY_EXPONENT = 1330.0, 0.75  # box speeds grow with density above the paper's (docstring)
-DT_SCALE_MAX = 4.0  # the plan switch dt_scale multiplies the bounds' dt (stability studies go past 1)
+DT_SCALE_MAX = 10.0  # the plan switch dt_scale multiplies the bounds' dt (stability studies go past 1:
+# benchmarks/stability.py found no SPH failure up to 4, the old ceiling; the guards still stop a run)
 CFL_SPH = 0.2
 H_OVER_DP = 1.3  # SPH smoothing length over particle spacing (sph/solver.py: why)
 OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)

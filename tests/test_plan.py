@@ -74,7 +74,7 @@ def test_dt_scale_shortens_the_step_and_is_bounded():
     half = pj.plan(scene, "rans", resolution="coarse", dt_scale=0.5)
     assert half.dt <= 0.5 * base.dt * (1 + 1e-12) and half.dt > 0.4 * base.dt
     assert half.steps_per_output * half.dt == pytest.approx(base.steps_per_output * base.dt)
-    for bad in (0.0, -1.0, 5.0):
+    for bad in (0.0, -1.0, 11.0):
         with pytest.raises(pj.SceneError, match="dt_scale"):
             pj.plan(scene, "rans", resolution="coarse", dt_scale=bad)
     assert "dt_scale" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5"))
