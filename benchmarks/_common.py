@@ -23,13 +23,16 @@ SHARED_DATA = Path(os.environ.get("PLUNGERJAX_SHARED_DATA", Path(__file__).resol
 
 def commit() -> str:
     """The checkout's commit (short hash), '+dirty' with uncommitted changes to tracked
-    files, 'unknown' outside a git checkout."""
+    files outside benchmarks/results/ (a script that writes its JSON after every point
+    would otherwise mark itself dirty from its second write on), 'unknown' outside a git
+    checkout."""
     root = Path(__file__).resolve().parents[1]
     try:
         head = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=root, capture_output=True,
                               text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                ":(exclude)benchmarks/results"],  # a script's own outputs, rewritten as it runs
+                               cwd=root, capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return head + ("+dirty" if dirty else "")
