@@ -322,6 +322,26 @@ def gradient_paper_table(d) -> list[str]:
     return rows
 
 
+def interfoam_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"Grid peer: {d['interfoam']} interFoam on our dam break ({d['case']}), the same cells at each spacing, "
+            f"its adaptive step at Courant {d['interfoam_max_courant']} ({m['cpu_count']} cores, {m['date'][:10]}; "
+            "`benchmarks/interfoam_dambreak.py`, chart `benchmarks/results/interfoam_dambreak.png`). Front RMS error "
+            "against Martin & Moyce; cost without compile / start-up (median of repeats); ratios are ours over "
+            "interFoam serial, measured in the same run:", "",
+            "| spacing x paper | cells | run | front RMS | steps | wall s / sim s | CPU s / sim s "
+            "| cell-steps / wall s | cell-steps / CPU s | ratio per wall s | ratio per CPU s |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for row in d["rows"]:
+        for key, r in row["runs"].items():
+            rows.append(f"| {row['factor']:.3g} | {row['nx']} x {row['nz']} | {key} | {r['front_rms']:.4f} "
+                        f"| {r['steps']} | {r['wall_per_sim_s']:.3g} | {r['cpu_per_sim_s']:.3g} "
+                        f"| {r['cell_steps_per_wall_s']:.3g} | {r['cell_steps_per_cpu_s']:.3g} "
+                        f"| {r['ratio_cell_steps_per_wall_s']:.2f} | {r['ratio_cell_steps_per_cpu_s']:.2f} |")
+    rows.append(host_speed(d).strip())
+    return rows
+
+
 WP_LABELS = {"dam_break": "(a) dam break, front RMS error", "solitary": "(b) solitary A/h = 0.3, celerity error",
              "case_ii": "(c) Case II, gauge RMS / max eta", "still": "(d) still water, speed / sqrt(gh)"}
 
@@ -360,7 +380,8 @@ def tables() -> str:
                      ("roofline", roofline_table),
                      ("cost_growth", cost_growth_table), ("gradient_cost", gradient_cost_table),
                      ("gradient_cost_paper", gradient_paper_table),
-                     ("work_precision", work_precision_table), ("slow_tests", slow_tests_table)):
+                     ("work_precision", work_precision_table), ("interfoam_dambreak", interfoam_table),
+                     ("slow_tests", slow_tests_table)):
         path = HERE / "results" / f"{name}.json"
         if path.exists():
             out += fn(json.loads(path.read_text())) + [""]

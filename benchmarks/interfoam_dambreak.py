@@ -1,0 +1,335 @@
+"""The grid solver against OpenFOAM's interFoam on one dam break, work-precision, in one
+script (issue: benchmarks, item 4).
+
+The case is ours: Martin & Moyce's (1952) square column (n^2 = 1, a = 0.1 m) at the end
+wall of a 0.6 m tank, free-slip walls, no surface tension, laminar, to T = 3.4
+(`validation.dam_break`). interFoam gets the very cells of our plan at each spacing (the
+same nx x nz, dx, dz, so a cell-step is the same cell-step), an open top (`atmosphere`),
+water and air of their real densities (interFoam is two-phase; ours is one fluid with
+p = 0 in the air), MULES VOF, PIMPLE with 3 pressure correctors and a GAMG pressure
+solver, and its usual adaptive step at Courant 0.5 (ours: fixed dt planned for a CFL
+guard of 0.5). Both fronts are read the same way from the column water heights (the
+last column holding half a cell of water) and scored by `validation.score_dam_break`
+(RMS relative error over 0.84 <= T <= 3.33 with the best gate-release shift).
+
+Cost: ours is the jitted rollout without snapshots (compile apart, median of repeats;
+XLA's CPU threads on every core); interFoam's is a run that writes only its last field
+(median of repeats) less the start-up of a one-step run (reported apart, like our compile),
+serial and, with `--parallel 2`, on 2 MPI ranks (decomposePar, simple 2 x 1). Reported
+per wall-second and per CPU-second (this process's CPU time for ours, the children's for
+interFoam), as cell-steps and as wall seconds per simulated second; the ratios are ours
+over interFoam's, measured in the same run.
+
+interFoam comes from Debian's `openfoam` package (`apt-get install openfoam`, v1912
+here); without it the script says so and writes nothing.
+
+    python benchmarks/interfoam_dambreak.py [--factors 2.83,2,1.41,1] [--precisions float64,float32]
+        [--repeats 3] [--parallel 2] [--quick]   -> results/interfoam_dambreak.json, .png
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import numpy as np
+from _common import RESULTS, SHARED_DATA, block, save_figure, write
+
+from plungerjax import validation as v
+from plungerjax.plan import PRESETS
+from plungerjax.scene import NU_WATER, G
+from plungerjax.simulate import rollout
+
+A = 0.1  # [m] the column's width and height (n^2 = 1)
+T_END = 3.4 / np.sqrt(G / A)
+NU_AIR, RHO_AIR, RHO_WATER = 1.48e-5, 1.0, 1000.0
+MAX_CO = 0.5
+HEADER = "FoamFile {{ version 2.0; format ascii; class {cls}; object {obj}; }}\n"
+
+
+def spacing(f):
+    return (PRESETS["paper"]["dx"] * f, PRESETS["paper"]["dz"] * f)
+
+
+def openfoam_env() -> dict | None:
+    """The environment interFoam needs (WM_PROJECT_DIR: Debian's binaries find their etc/
+    through it), or None where interFoam is not installed."""
+    exe = shutil.which("interFoam")
+    if exe is None:
+        return None
+    env = dict(os.environ)
+    if "WM_PROJECT_DIR" not in env:  # Debian: <prefix>/bin/interFoam, <prefix>/share/openfoam/etc
+        env["WM_PROJECT_DIR"] = str(Path(exe).resolve().parents[1] / "share" / "openfoam")
+    return env
+
+
+# -- the OpenFOAM case -------------------------------------------------------------------
+def _dict(path: Path, cls: str, body: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(HEADER.format(cls=cls, obj=path.name) + body)
+
+
+def write_case(root: Path, plan, end_time: float, write_interval: float, ranks: int = 1) -> None:
+    """An interFoam case on the plan's cells: blockMesh, setFields, fields, schemes."""
+    L, H, t = plan.length, plan.height, plan.dx  # one cell thick (empty front and back)
+    _dict(root / "system/blockMeshDict", "dictionary", f"""convertToMeters 1;
+vertices ((0 0 0) ({L} 0 0) ({L} {H} 0) (0 {H} 0) (0 0 {t}) ({L} 0 {t}) ({L} {H} {t}) (0 {H} {t}));
+blocks (hex (0 1 2 3 4 5 6 7) ({plan.nx} {plan.nz} 1) simpleGrading (1 1 1));
+boundary (
+  walls {{ type wall; faces ((0 4 7 3) (2 6 5 1) (1 5 4 0)); }}
+  atmosphere {{ type patch; faces ((3 7 6 2)); }}
+  frontAndBack {{ type empty; faces ((0 3 2 1) (4 5 6 7)); }}
+);
+""")
+    _dict(root / "system/setFieldsDict", "dictionary", f"""defaultFieldValues (volScalarFieldValue alpha.water 0);
+regions (boxToCell {{ box (0 0 -1) ({A} {A} 1); fieldValues (volScalarFieldValue alpha.water 1); }});
+""")
+    _dict(root / "system/controlDict", "dictionary", f"""application interFoam;
+startFrom startTime; startTime 0; stopAt endTime; endTime {end_time:.10g};
+deltaT {min(1e-4, end_time):.10g}; writeControl adjustable; writeInterval {write_interval:.10g};
+purgeWrite 0; writeFormat ascii; writePrecision 8; writeCompression off;
+timeFormat general; timePrecision 8; runTimeModifiable no;
+adjustTimeStep yes; maxCo {MAX_CO}; maxAlphaCo {MAX_CO}; maxDeltaT 1;
+""")
+    _dict(root / "system/fvSchemes", "dictionary", """ddtSchemes { default Euler; }
+gradSchemes { default Gauss linear; }
+divSchemes { div(rhoPhi,U) Gauss linearUpwind grad(U); div(phi,alpha) Gauss vanLeer;
+  div(phirb,alpha) Gauss linear; div(((rho*nuEff)*dev2(T(grad(U))))) Gauss linear; }
+laplacianSchemes { default Gauss linear corrected; }
+interpolationSchemes { default linear; }
+snGradSchemes { default corrected; }
+""")
+    _dict(root / "system/fvSolution", "dictionary", """solvers {
+  "alpha.water.*" { nAlphaCorr 2; nAlphaSubCycles 1; cAlpha 1; MULESCorr yes; nLimiterIter 3;
+                    solver smoothSolver; smoother symGaussSeidel; tolerance 1e-8; relTol 0; }
+  "pcorr.*" { solver PCG; preconditioner DIC; tolerance 1e-5; relTol 0; }
+  p_rgh { solver GAMG; smoother DIC; tolerance 1e-7; relTol 0.05; }
+  p_rghFinal { solver GAMG; smoother DIC; tolerance 1e-7; relTol 0; }
+  "(U|UFinal)" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-6; relTol 0; }
+}
+PIMPLE { momentumPredictor no; nOuterCorrectors 1; nCorrectors 3; nNonOrthogonalCorrectors 0; }
+relaxationFactors { equations { ".*" 1; } }
+""")
+    _dict(root / "system/decomposeParDict", "dictionary", f"""numberOfSubdomains {ranks};
+method simple; coeffs {{ n ({ranks} 1 1); delta 0.001; }}
+""")
+    _dict(root / "constant/g", "uniformDimensionedVectorField", f"dimensions [0 1 -2 0 0 0 0];\nvalue (0 {-G} 0);\n")
+    _dict(root / "constant/transportProperties", "dictionary", f"""phases (water air);
+water {{ transportModel Newtonian; nu {NU_WATER}; rho {RHO_WATER}; }}
+air {{ transportModel Newtonian; nu {NU_AIR}; rho {RHO_AIR}; }}
+sigma 0;
+""")
+    _dict(root / "constant/turbulenceProperties", "dictionary", "simulationType laminar;\n")
+    walls = "walls {{ type {}; }} frontAndBack {{ type empty; }}"
+    _dict(root / "0/U", "volVectorField", "dimensions [0 1 -1 0 0 0 0]; internalField uniform (0 0 0);\n"
+          f"boundaryField {{ {walls.format('slip')}\n"
+          "  atmosphere { type pressureInletOutletVelocity; value uniform (0 0 0); } }\n")
+    _dict(root / "0/p_rgh", "volScalarField", "dimensions [1 -1 -2 0 0 0 0]; internalField uniform 0;\n"
+          "boundaryField { walls { type fixedFluxPressure; value uniform 0; } frontAndBack { type empty; }\n"
+          "  atmosphere { type totalPressure; p0 uniform 0; } }\n")
+    _dict(root / "0/alpha.water", "volScalarField", "dimensions [0 0 0 0 0 0 0]; internalField uniform 0;\n"
+          f"boundaryField {{ {walls.format('zeroGradient')}\n"
+          "  atmosphere { type inletOutlet; inletValue uniform 0; value uniform 0; } }\n")
+
+
+def foam(env, root: Path, *cmd, ranks: int = 1) -> tuple[float, float, str]:
+    """Run an OpenFOAM utility on the case: (wall s, children's CPU s, its log)."""
+    args = list(cmd) + ["-case", str(root)]
+    if ranks > 1:
+        args = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), *args, "-parallel"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run(args, env=env, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} failed (exit {p.returncode}):\n{(p.stdout + p.stderr)[-3000:]}")
+    return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime), p.stdout
+
+
+def read_alpha(path: Path, n_cells: int) -> np.ndarray:
+    """alpha.water's internal field from an ASCII field file, (n_cells,)."""
+    text = path.read_text()
+    body = text[text.index("internalField"):]
+    head = body.split("\n", 1)[0]
+    if "nonuniform" not in head:
+        return np.full(n_cells, float(head.split("uniform")[1].strip(" ;")))
+    start = body.index("(") + 1
+    values = np.array(body[start:body.index(")", start)].split(), float)
+    if values.size != n_cells:
+        raise ValueError(f"{path}: {values.size} values, expected {n_cells}")
+    return values
+
+
+def front_and_wall_height(alpha, plan):
+    """As validation.dam_break reads ours: column water heights, the front at the last
+    column holding half a cell of water, the height at the end wall."""
+    H = alpha.reshape(plan.nz, plan.nx).sum(0) * plan.dz  # blockMesh orders cells x fastest
+    return (np.flatnonzero(H >= 0.5 * plan.dz).max() + 1) * plan.dx, H[0]
+
+
+def steps_of(log: str) -> int:
+    return sum(1 for line in log.splitlines() if line.startswith("Time = "))
+
+
+def interfoam_accuracy(env, plan) -> dict:
+    """One run writing every output interval: the score against Martin & Moyce."""
+    with tempfile.TemporaryDirectory() as d:
+        root = Path(d)
+        write_case(root, plan, T_END, plan.output_dt)
+        foam(env, root, "blockMesh")
+        foam(env, root, "setFields")
+        _, _, log = foam(env, root, "interFoam")
+        times = sorted((p for p in root.iterdir() if _is_time(p.name)), key=lambda p: float(p.name))
+        n = plan.nx * plan.nz
+        fronts = [front_and_wall_height(read_alpha(p / "alpha.water", n), plan) for p in times]
+        t = np.array([float(p.name) for p in times])
+        vol = [read_alpha(p / "alpha.water", n).sum() * plan.dx * plan.dz for p in (times[0], times[-1])]
+    score = v.score_dam_break(t, [f for f, _ in fronts], [h for _, h in fronts], 1, SHARED_DATA, A)
+    return {**score, "steps": steps_of(log), "volume_change": float(vol[1] / vol[0] - 1)}
+
+
+def _is_time(name: str) -> bool:
+    try:
+        float(name)
+    except ValueError:
+        return False
+    return True
+
+
+def interfoam_cost(env, plan, repeats: int, ranks: int) -> dict:
+    """Median wall and CPU seconds of runs that write only the last field, less the
+    start-up (a one-step run's wall, reported apart)."""
+    with tempfile.TemporaryDirectory() as d:
+        root = Path(d)
+        write_case(root, plan, T_END, T_END, ranks)
+        foam(env, root, "blockMesh")
+        foam(env, root, "setFields")
+        if ranks > 1:
+            foam(env, root, "decomposePar", "-force")
+        runs, log = [], ""
+        for _ in range(repeats):
+            wall, cpu, log = foam(env, root, "interFoam", ranks=ranks)
+            runs.append((wall, cpu))
+        write_case(root, plan, 1e-4, 1e-4, ranks)  # one step of deltaT: the start-up
+        startup, startup_cpu, _ = foam(env, root, "interFoam", ranks=ranks)
+    wall = statistics.median(w for w, _ in runs) - startup
+    cpu = statistics.median(c for _, c in runs) - startup_cpu
+    return {"wall_s": wall, "cpu_s": cpu, "startup_s": startup, "runs_s": [w for w, _ in runs],
+            "steps": steps_of(log), "ranks": ranks}
+
+
+# -- ours --------------------------------------------------------------------------------
+def ours(f, precision, repeats) -> dict:
+    """Our grid on the dam break at spacing factor f: the score (a run with snapshots,
+    `validation.dam_break`) and the cost of the jitted rollout without them (compile
+    apart; median wall and process CPU seconds of `repeats` calls)."""
+    solver, plan, params = v.setup(v.dam_break_scene(1, A), T_END, spacing(f), precision)
+    fn = jax.jit(lambda p: rollout(solver, p, plan, checkpoint=False)[1].water_volume)
+    t0 = time.perf_counter()
+    compiled = fn.lower(params).compile()
+    compile_s = time.perf_counter() - t0
+    walls, cpus = [], []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        block(compiled(params))
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    score = v.dam_break(1, SHARED_DATA, spacing(f), A, precision)
+    return {"plan": plan, "wall_s": statistics.median(walls), "cpu_s": statistics.median(cpus), "runs_s": walls,
+            "compile_s": compile_s, "steps": plan.n_steps, **score}
+
+
+def rates(r, cells, t_end) -> dict:
+    cell_steps = cells * r["steps"]
+    return {"cell_steps_per_wall_s": cell_steps / r["wall_s"], "cell_steps_per_cpu_s": cell_steps / r["cpu_s"],
+            "wall_per_sim_s": r["wall_s"] / t_end, "cpu_per_sim_s": r["cpu_s"] / t_end}
+
+
+def chart(out, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, per in zip(axes, ("wall", "cpu"), strict=True):
+        lines = {}
+        for row in out["rows"]:
+            for key, r in row["runs"].items():
+                lines.setdefault(key, []).append((r["front_rms"], r[f"{per}_per_sim_s"], row["factor"]))
+        for key, pts in lines.items():
+            pts.sort(key=lambda p: -p[2])
+            ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-" if "ours" in key else "s--", ms=4, label=key)
+            for e, c, f in pts:
+                if f == 1.0:
+                    ax.loglog(e, c, "*", ms=12, color="k")
+        ax.set_xlabel("front RMS relative error vs Martin & Moyce (n^2 = 1)")
+        ax.set_ylabel(f"{'wall' if per == 'wall' else 'CPU'} s per simulated s")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Dam break: plungerjax grid against interFoam on the same cells (star: the paper's spacing)",
+                 fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--factors", default="2.83,2,1.41,1", help="multiples of the paper's grid spacing")
+    ap.add_argument("--precisions", default="float64,float32", help="ours")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--parallel", type=int, default=2, help="MPI ranks of the parallel interFoam run (1: none)")
+    ap.add_argument("--quick", action="store_true", help="two coarse spacings, float32, one repeat")
+    a = ap.parse_args()
+    env = openfoam_env()
+    if env is None:
+        print("interFoam is not installed (Debian: apt-get install openfoam): nothing measured, nothing written")
+        return
+    factors = [2.83, 2.0] if a.quick else [float(x) for x in a.factors.split(",")]
+    precisions = ["float32"] if a.quick else a.precisions.split(",")
+    repeats = 1 if a.quick else a.repeats
+    version = subprocess.run(["interFoam", "-help"], env=env, capture_output=True, text=True, check=False).stdout
+    rows = []
+    for f in factors:
+        row = {"factor": f, "runs": {}}
+        for prec in precisions:
+            r = ours(f, prec, repeats)
+            plan = r.pop("plan")
+            row.update(nx=plan.nx, nz=plan.nz, dx=plan.dx, dz=plan.dz, cells=plan.nx * plan.nz)
+            row["runs"][f"ours {prec}"] = {**r, "dt": plan.dt, **rates(r, row["cells"], T_END)}
+            print(f"x{f:g} ours {prec}: {r['wall_s']:.2f} s, front RMS {r['front_rms']:.4f}", flush=True)
+        acc = interfoam_accuracy(env, plan)
+        for ranks in sorted({1, a.parallel}):
+            c = interfoam_cost(env, plan, repeats, ranks)
+            key = f"interFoam {ranks} rank{'s' if ranks > 1 else ''}"
+            row["runs"][key] = {**acc, **c, "steps_accuracy_run": acc["steps"], **rates(c, row["cells"], T_END)}
+            print(f"x{f:g} {key}: {c['wall_s']:.2f} s ({c['steps']} steps), front RMS {acc['front_rms']:.4f}",
+                  flush=True)
+        base = row["runs"]["interFoam 1 rank"]
+        for key, r in row["runs"].items():
+            r["ratio_cell_steps_per_wall_s"] = r["cell_steps_per_wall_s"] / base["cell_steps_per_wall_s"]
+            r["ratio_cell_steps_per_cpu_s"] = r["cell_steps_per_cpu_s"] / base["cell_steps_per_cpu_s"]
+            r["ratio_wall_per_sim_s"] = r["wall_per_sim_s"] / base["wall_per_sim_s"]
+        rows.append(row)
+        out = {"case": "dam break n^2 = 1, a = 0.1 m, 0.6 m tank, free slip, laminar", "t_end": T_END,
+               "interfoam": next((ln.strip() for ln in version.splitlines() if "OpenFOAM" in ln), "interFoam"),
+               "interfoam_max_courant": MAX_CO, "cpu_count": os.cpu_count(), "rows": rows,
+               "ratios": "ours / interFoam 1 rank, same run; > 1 in cell_steps_per_*: ours faster"}
+        write("interfoam_dambreak", out)  # after every spacing: a killed run keeps what it finished
+    chart(out, RESULTS / "interfoam_dambreak.png")
+
+
+if __name__ == "__main__":
+    main()
