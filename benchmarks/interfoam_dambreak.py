@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import resource
 import shutil
 import statistics
@@ -179,6 +180,12 @@ def front_and_wall_height(alpha, plan):
     return (np.flatnonzero(H >= 0.5 * plan.dz).max() + 1) * plan.dx, H[0]
 
 
+def openfoam_version(help_text: str) -> str:
+    """'OpenFOAM v1912' from interFoam's banner ('Using: OpenFOAM-<ver> (1912) ...')."""
+    m = re.search(r"OpenFOAM-?(\S*) \((\d+)\)", help_text)
+    return f"OpenFOAM v{m.group(2)}" if m else "OpenFOAM (version not read)"
+
+
 def steps_of(log: str) -> int:
     return sum(1 for line in log.splitlines() if line.startswith("Time = "))
 
@@ -324,7 +331,7 @@ def main() -> None:
             r["ratio_wall_per_sim_s"] = r["wall_per_sim_s"] / base["wall_per_sim_s"]
         rows.append(row)
         out = {"case": "dam break n^2 = 1, a = 0.1 m, 0.6 m tank, free slip, laminar", "t_end": T_END,
-               "interfoam": next((ln.strip() for ln in version.splitlines() if "OpenFOAM" in ln), "interFoam"),
+               "interfoam": openfoam_version(version),
                "interfoam_max_courant": MAX_CO, "cpu_count": os.cpu_count(), "rows": rows,
                "ratios": "ours / interFoam 1 rank, same run; > 1 in cell_steps_per_*: ours faster"}
         write("interfoam_dambreak", out)  # after every spacing: a killed run keeps what it finished

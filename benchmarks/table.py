@@ -322,9 +322,17 @@ def gradient_paper_table(d) -> list[str]:
     return rows
 
 
+def openfoam_version(text: str) -> str:
+    """'OpenFOAM v1912' from a stored version or banner line (the first runs stored the banner)."""
+    import re
+
+    m = re.search(r"\((\d+)\)|v(\d+)", text)
+    return f"OpenFOAM v{m.group(1) or m.group(2)}" if m else text
+
+
 def interfoam_table(d) -> list[str]:
     m = d["machine"]
-    rows = [f"Grid peer: {d['interfoam']} interFoam on our dam break ({d['case']}), the same cells at each spacing, "
+    rows = [f"Grid peer: {openfoam_version(d['interfoam'])} interFoam on our dam break ({d['case']}), the same cells at each spacing, "
             f"its adaptive step at Courant {d['interfoam_max_courant']} ({m['cpu_count']} cores, {m['date'][:10]}; "
             "`benchmarks/interfoam_dambreak.py`, chart `benchmarks/results/interfoam_dambreak.png`). Front RMS error "
             "against Martin & Moyce; cost without compile / start-up (median of repeats); ratios are ours over "
@@ -338,8 +346,7 @@ def interfoam_table(d) -> list[str]:
                         f"| {r['steps']} | {r['wall_per_sim_s']:.3g} | {r['cpu_per_sim_s']:.3g} "
                         f"| {r['cell_steps_per_wall_s']:.3g} | {r['cell_steps_per_cpu_s']:.3g} "
                         f"| {r['ratio_cell_steps_per_wall_s']:.2f} | {r['ratio_cell_steps_per_cpu_s']:.2f} |")
-    rows.append(host_speed(d).strip())
-    return rows
+    return rows + ["", host_speed(d).strip()]
 
 
 WP_LABELS = {"dam_break": "(a) dam break, front RMS error", "solitary": "(b) solitary A/h = 0.3, celerity error",
