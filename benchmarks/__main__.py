@@ -35,6 +35,7 @@ SUITE = {
     "roofline": ("roofline.py", [], ["--quick", "--repeats", "3"]),
     "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1"]),
     "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1"]),
+    "work_precision": ("work_precision.py", [], ["--quick"]),
     "interfoam_dambreak": ("interfoam_dambreak.py", [], ["--quick"]),  # says so and skips without interFoam
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
 }

@@ -21,12 +21,14 @@ guard admits) and, for SPH, the Mach headroom 0.3 / max
 (same t_end; a member of the same dt multiple, drop and density is replaced), so a map can
 grow by a few multiples without rerunning the others.
 
-The committed maps: both solvers coarse over the full grid (grid dt x 1, 2, 3; SPH x 1-4,
-the plan admits dt_scale <= 4), and at the paper preset a corner subset (drops -3 and +10
-cm, densities 100 and 3000, dt x 1 and 2 / 1 and 4), each run one map at a time:
-`--solvers rans`, `--solvers sph --dt-scales 1,2,3,4`, `--resolutions paper --starts
--0.03,0.1 --densities 100,3000 --dt-scales ...` (the maps of solvers and resolutions
-not rerun are kept).
+The committed maps: both solvers coarse over the full grid (grid dt x 1, 2, 3; SPH x 1-6,
+8 and 10: SPH completes everything up to 6 and stops from 8, so its x 5-10 were added to
+the x 1-4 map with --add), and at the paper preset the corners (drops -3 and +10 cm,
+densities 100 and 3000; grid dt x 1 and 2, SPH x 1, 6 and 8), each run one map at a time:
+`--solvers rans`, `--solvers sph --dt-scales 1,2,3,4` then `--solvers sph --dt-scales
+5,6,8,10 --add`, `--solvers rans --resolutions paper --starts=-0.03,0.1 --densities
+100,3000 --dt-scales 1,2` (a negative list needs the `=`), the same with `--solvers sph
+--dt-scales 1,6,8` (the maps of solvers and resolutions not rerun are kept).
 """
 
 from __future__ import annotations
