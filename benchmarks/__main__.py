@@ -19,11 +19,14 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
+# the quick suite's grid validation cases (the outlet, the solitary 0.1, the bed variants and
+# the convergence study took 170 of its 238 s)
+GRID_VALIDATION_QUICK = "still_water,standing_wave,sloshing,solitary_0.3,dam_break_n2-1,dam_break_n2-2"
 # name: (script, full-mode arguments, quick-mode arguments)
 SUITE = {
-    "grid_speed": ("grid_speed.py", [], ["--window", "0.01", "--repeats", "2"]),
-    "grid_validation": ("grid_validation.py", [], ["--quick"]),
-    "sph_speed": ("sph_speed.py", [], ["--window", "50", "--repeats", "2"]),
+    "grid_speed": ("grid_speed.py", [], ["--window", "0.01", "--repeats", "2", "--resolution", "coarse"]),
+    "grid_validation": ("grid_validation.py", [], ["--quick", "--only", GRID_VALIDATION_QUICK]),
+    "sph_speed": ("sph_speed.py", [], ["--window", "50", "--repeats", "2", "--resolution", "coarse"]),
     "sph_validation": ("sph_validation.py", [], ["--quick"]),
     "sph_cases": ("sph_cases.py", [], ["--resolution", "coarse", "--cases", "II", "--t-end", "0.5"]),
     "sph_bottom_stop": ("sph_bottom_stop.py", [], ["--t-ends", "0.8", "--variants", "delta=0.1"]),
@@ -34,8 +37,8 @@ SUITE = {
     "pressure_solve": ("pressure_solve.py", [], ["--resolution", "coarse", "--times", "0.2,0.4", "--repeats", "2"]),
     "roofline": ("roofline.py", [], ["--quick", "--repeats", "3"]),
     "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1"]),
-    "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1"]),
-    "work_precision": ("work_precision.py", [], ["--quick"]),
+    "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1", "--solvers", "rans"]),
+    "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a,d", "--precisions", "float32"]),
     "interfoam_dambreak": ("interfoam_dambreak.py", [], ["--quick"]),  # says so and skips without interFoam
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
 }

@@ -166,8 +166,8 @@ def main():
         ap.error(f"--parts: {a.parts!r}, expected a comma list of size, gradient, batch")
     factors = [2.0, 20 / 14] if a.quick else [2.0, 20 / 14, 1.0] + ([20 / 28] if a.fine else [])
     steps = 10 if a.quick else 40
-    outs = [4, 8, 16] if a.quick else [5, 10, 20, 40]
-    batches = [1, 2, 4] if a.quick else [1, 2, 4, 8]
+    outs = [4, 8] if a.quick else [5, 10, 20, 40]
+    batches = [1, 2] if a.quick else [1, 2, 4, 8]
     out = _earlier(parts)
     today = now()
     for name in ("rans", "sph") if "size" in parts else ():

@@ -9,7 +9,7 @@ momentum advection, the pressure solve (with the box coupling) and VOF, each par
 alone on the same state (median of repeats). Ratios: float64 over float32 (same process).
 The host's speed (`_common.host_reference`) at the start and at the end (in `machine`).
 
-    python benchmarks/grid_speed.py [--window 0.05] [--repeats 3]   # -> results/grid_speed.json
+    python benchmarks/grid_speed.py [--window 0.05] [--repeats 3] [--resolution paper]   # -> results/grid_speed.json
 """
 
 from __future__ import annotations
@@ -69,9 +69,9 @@ def stage_split(solver, s, params):
     return parts
 
 
-def one_precision(precision, window, repeats):
+def one_precision(precision, window, repeats, resolution="paper"):
     scene = pj.from_name("L10H10P3")
-    plan = pj.plan(scene, "rans", resolution="paper", precision=precision, t_end=0.2)
+    plan = pj.plan(scene, "rans", resolution=resolution, precision=precision, t_end=0.2)
     solver = get_solver("rans", scene, plan)
     params = scene.params().astype(plan.dtype)
     t0 = time.perf_counter()
@@ -103,10 +103,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--window", type=float, default=0.05, help="simulated seconds timed per repeat")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--resolution", default="paper", help="preset (the quick suite: coarse)")
     a = ap.parse_args()
-    out = {"case": "L10H10P3", "resolution": "paper", "host_reference_start": host_reference(), "precisions": {}}
+    out = {"case": "L10H10P3", "resolution": a.resolution, "host_reference_start": host_reference(), "precisions": {}}
     for p in ("float32", "float64"):
-        out["precisions"][p] = one_precision(p, a.window, a.repeats)
+        out["precisions"][p] = one_precision(p, a.window, a.repeats, a.resolution)
         print(p, out["precisions"][p], flush=True)
     f32, f64 = out["precisions"]["float32"], out["precisions"]["float64"]
     out["ratio_float64_over_float32"] = f64["wall_s_per_simulated_s"] / f32["wall_s_per_simulated_s"]

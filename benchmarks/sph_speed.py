@@ -16,7 +16,7 @@ reads as <= 3.11.0 (this machine has 3.11.7), pin jax 0.4.29, and ship no cases 
 break lives in its repository's cases/, not in the wheel); forced past the Python check
 it tried to build numpy from source (2026-12-16).
 
-    python benchmarks/sph_speed.py [--window 200] [--repeats 3]   # -> results/sph_speed.json
+    python benchmarks/sph_speed.py [--window 200] [--repeats 3] [--resolution paper]   # -> results/sph_speed.json
 """
 
 from __future__ import annotations
@@ -61,9 +61,9 @@ def stage_split(solver, s, params):
     return parts
 
 
-def one_precision(precision, window, repeats):
+def one_precision(precision, window, repeats, resolution="paper"):
     scene = pj.from_name("L10H10P3")
-    plan = pj.plan(scene, "sph", resolution="paper", precision=precision)  # the 2 s run's domain
+    plan = pj.plan(scene, "sph", resolution=resolution, precision=precision)  # the 2 s run's domain
     solver = get_solver("sph", scene, plan)
     params = scene.params().astype(plan.dtype)
     warm = plan.replace(n_outputs=25, n_steps=25 * plan.steps_per_output, snapshot_outputs=())
@@ -130,8 +130,10 @@ def main():
     ap.add_argument("--window", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--pysph", metavar="PYTHON", help="PySPH's interpreter (its own venv): measure it too")
+    ap.add_argument("--resolution", default="paper", help="Case II's preset (the quick suite: coarse)")
     a = ap.parse_args()
-    out = {p: one_precision(p, a.window, a.repeats) for p in ("float32", "float64")}
+    out = {p: one_precision(p, a.window, a.repeats, a.resolution) for p in ("float32", "float64")}
+    out["resolution"] = a.resolution
     out["dam_break_like_pysph"] = ours_db = dam_break_like_pysph(a.window, a.repeats)
     if a.pysph:
         out["pysph_dam_break"] = {mode: pysph(a.pysph, openmp=(mode == "openmp")) for mode in ("serial", "openmp")}

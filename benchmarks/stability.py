@@ -107,7 +107,9 @@ def merged(new: dict, old: dict | None) -> dict:
     replaced by the new one)."""
     if old is None:
         return new
-    key = lambda r: (r["dt_scale"], r["start"], r["density"])  # noqa: E731
+    def key(r):
+        return r["dt_scale"], r["start"], r["density"]
+
     fresh = {key(r) for r in new["members"]}
     members = sorted([r for r in old["members"] if key(r) not in fresh] + new["members"], key=key)
     axes = {"dt_scales": "dt_scale", "starts": "start", "densities": "density"}
@@ -167,7 +169,7 @@ def chart(maps: list, path) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="two drops, two densities, dt x 1 and 3, 0.3 s")
+    ap.add_argument("--quick", action="store_true", help="one drop (+3 cm), the paper's density, dt x 1 and 3, 0.3 s")
     ap.add_argument("--chart-only", action="store_true", help="redraw the chart from stability.json")
     ap.add_argument("--starts", help=f"drop heights [m], comma list (default: {','.join(map(str, STARTS))})")
     ap.add_argument("--dt-scales", help=f"dt multiples, comma list (default: {','.join(map(str, DT_SCALES))})")
@@ -186,7 +188,7 @@ def main() -> None:
         return
     starts, densities, scales, t_end = STARTS, DENSITIES, DT_SCALES, args.t_end
     if args.quick:
-        starts, densities, scales, t_end = (0.0, 0.10), (100.0, 3000.0), (1.0, 3.0), 0.3
+        starts, densities, scales, t_end = (0.03,), (1330.0,), (1.0, 3.0), 0.3  # the grid stops at x 3 (CFL)
     starts = [float(v) for v in args.starts.split(",")] if args.starts else starts
     scales = [float(v) for v in args.dt_scales.split(",")] if args.dt_scales else scales
     densities = [float(v) for v in args.densities.split(",")] if args.densities else densities

@@ -19,7 +19,7 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, memory_bytes, write
+from _common import RESULTS, compile_and_time, earlier, memory_bytes, write
 
 import plungerjax as pj
 from plungerjax.simulate import rollout
@@ -63,7 +63,7 @@ def main() -> None:
     ap.add_argument("--table1-solvers", default="rans", help="solvers of the Table 1 sweep (default rans)")
     ap.add_argument("--strategy", default="vmap", choices=("vmap", "loop"), help="the Table 1 sweep's strategy")
     args = ap.parse_args()
-    old_cases = json.loads((RESULTS / "sweep_speed.json").read_text())["cases"]
+    old_cases = earlier("sweep_speed").get("cases", [])  # none on a fresh checkout (results/quick/)
     rerun = args.solvers.split(",") if args.solvers else []
     cases = [measure(s, args.t_end, args.repeats) if s in rerun else c
              for s, c in ((c["solver"], c) for c in old_cases)]

@@ -16,7 +16,7 @@ BEGIN, END = "<!-- benchmarks:begin -->", "<!-- benchmarks:end -->"
 
 def speed_table(d) -> list[str]:
     m = d["machine"]
-    rows = [f"Grid solver speed, Case II at the paper grid ({m['device']}, {m['cpu_count']} cores, "
+    rows = [f"Grid solver speed, Case II at the {d.get('resolution', 'paper')} grid ({m['device']}, {m['cpu_count']} cores, "
             f"jax {m['jax']}, {m['date'][:10]}; `benchmarks/grid_speed.py`):", "",
             "| precision | grid | dt [s] | wall s / simulated s | compile [s] | CG its / step (3 solves) "
             "| turbulence | connectivity | advection | pressure + box | VOF | whole step [ms] |",
@@ -58,7 +58,8 @@ def validation_table(d, title="Grid solver validation at the {res} grid, float64
 
 def sph_speed_table(d) -> list[str]:
     m = d["machine"]
-    rows = [f"SPH speed, Case II at dp = 4 mm ({m['device']}, {m['cpu_count']} cores, jax {m['jax']}, "
+    dp = {"coarse": 8, "paper": 4, "fine": 2}.get(d.get("resolution", "paper"), "?")
+    rows = [f"SPH speed, Case II at dp = {dp} mm ({m['device']}, {m['cpu_count']} cores, jax {m['jax']}, "
             f"{m['date'][:10]}; `benchmarks/sph_speed.py`):", "",
             "| precision | particles | dt [s] | particle-steps / s | per CPU-second | wall s / simulated s | compile [s] "
             "| list build (share of steps) | water momentum | boundary | continuity | list width (longest) |",
