@@ -104,13 +104,15 @@ def main():
     ap.add_argument("--window", type=float, default=0.05, help="simulated seconds timed per repeat")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--resolution", default="paper", help="preset (the quick suite: coarse)")
+    ap.add_argument("--precisions", default="float32,float64", help="comma list (the ratio needs both)")
     a = ap.parse_args()
     out = {"case": "L10H10P3", "resolution": a.resolution, "host_reference_start": host_reference(), "precisions": {}}
-    for p in ("float32", "float64"):
+    for p in a.precisions.split(","):
         out["precisions"][p] = one_precision(p, a.window, a.repeats, a.resolution)
         print(p, out["precisions"][p], flush=True)
-    f32, f64 = out["precisions"]["float32"], out["precisions"]["float64"]
-    out["ratio_float64_over_float32"] = f64["wall_s_per_simulated_s"] / f32["wall_s_per_simulated_s"]
+    if {"float32", "float64"} <= set(out["precisions"]):
+        f32, f64 = out["precisions"]["float32"], out["precisions"]["float64"]
+        out["ratio_float64_over_float32"] = f64["wall_s_per_simulated_s"] / f32["wall_s_per_simulated_s"]
     write("grid_speed", out)
 
 

@@ -29,7 +29,8 @@ def speed_table(d) -> list[str]:
                                for k in ("turbulence", "connectivity", "momentum_advection", "pressure_and_box", "vof"))
                     + f" | {1e3 * s['whole_step']:.1f} |")
     rows.append("")
-    rows.append(f"float64 / float32 wall time: {d['ratio_float64_over_float32']:.2f}." + host_speed(d))
+    ratio = d.get("ratio_float64_over_float32")
+    rows.append((f"float64 / float32 wall time: {ratio:.2f}." if ratio else "") + host_speed(d))
     return rows
 
 
