@@ -75,18 +75,20 @@ def block(tree):
 
 
 def compile_and_time(fn, *args, repeats: int = 3) -> dict:
-    """Compile `fn` (jitted) for args apart, then time `repeats` calls: median and all, and
-    XLA's memory for the compiled program (`memory_bytes`)."""
+    """Compile `fn` (jitted) for args apart, then time `repeats` calls: median and all (wall
+    and this process's CPU seconds, every XLA thread counted), and XLA's memory for the
+    compiled program (`memory_bytes`)."""
     t0 = time.perf_counter()
     compiled = fn.lower(*args).compile()
     compile_s = time.perf_counter() - t0
-    times, out = [], None
+    times, cpus, out = [], [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = block(compiled(*args))
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     return {"compile_s": compile_s, "median_s": statistics.median(times), "runs_s": times,
-            "memory": memory_bytes(compiled)}, out
+            "cpu_median_s": statistics.median(cpus), "memory": memory_bytes(compiled)}, out
 
 
 def earlier(name: str) -> dict:

@@ -45,7 +45,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import numpy as np
-from _common import RESULTS, SHARED_DATA, block, save_figure, write
+from _common import RESULTS, SHARED_DATA, compile_and_time, save_figure, write
 
 from plungerjax import validation as v
 from plungerjax.plan import PRESETS
@@ -177,7 +177,7 @@ def front_and_wall_height(alpha, plan):
     """As validation.dam_break reads ours: column water heights, the front at the last
     column holding half a cell of water, the height at the end wall."""
     H = alpha.reshape(plan.nz, plan.nx).sum(0) * plan.dz  # blockMesh orders cells x fastest
-    return (np.flatnonzero(H >= 0.5 * plan.dz).max() + 1) * plan.dx, H[0]
+    return v.column_front(H, plan.dx, plan.dz), H[0]
 
 
 def openfoam_version(help_text: str) -> str:
@@ -244,18 +244,10 @@ def ours(f, precision, repeats) -> dict:
     apart; median wall and process CPU seconds of `repeats` calls)."""
     solver, plan, params = v.setup(v.dam_break_scene(1, A), T_END, spacing(f), precision)
     fn = jax.jit(lambda p: rollout(solver, p, plan, checkpoint=False)[1].water_volume)
-    t0 = time.perf_counter()
-    compiled = fn.lower(params).compile()
-    compile_s = time.perf_counter() - t0
-    walls, cpus = [], []
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        block(compiled(params))
-        walls.append(time.perf_counter() - t0)
-        cpus.append(time.process_time() - c0)
+    timing, _ = compile_and_time(fn, params, repeats=repeats)
     score = v.dam_break(1, SHARED_DATA, spacing(f), A, precision)
-    return {"plan": plan, "wall_s": statistics.median(walls), "cpu_s": statistics.median(cpus), "runs_s": walls,
-            "compile_s": compile_s, "steps": plan.n_steps, **score}
+    return {"plan": plan, "wall_s": timing["median_s"], "cpu_s": timing["cpu_median_s"], "runs_s": timing["runs_s"],
+            "compile_s": timing["compile_s"], "steps": plan.n_steps, **score}
 
 
 def rates(r, cells, t_end) -> dict:

@@ -270,6 +270,12 @@ def dam_break_scene(n2, a=0.1) -> Scene:
     return tank(0.6, 0.0, height=0.4, gauges=(0.55,), column=Column(a, n2 * a))
 
 
+def column_front(heights, dx, dz) -> float:
+    """A dam break's front [m from the end wall]: the far face of the last column holding
+    half a cell of water (heights: water per column [m], from the wall)."""
+    return float((np.flatnonzero(np.asarray(heights) >= 0.5 * dz).max() + 1) * dx)
+
+
 def dam_break(n2, data_dir, resolution="coarse", a=0.1, precision="float64", **switches) -> dict:
     """Grid solver on Martin & Moyce (1952) (`score_dam_break`); also the share of water
     connected to the main body and the volume change."""
@@ -281,7 +287,7 @@ def dam_break(n2, data_dir, resolution="coarse", a=0.1, precision="float64", **s
     times = np.array(sorted(snaps)) * plan.output_dt
     F = np.stack([np.asarray(snaps[k]["F"]) for k in sorted(snaps)])
     H = F.sum(2) * plan.dz
-    front = np.array([(np.flatnonzero(h >= 0.5 * plan.dz).max() + 1) * plan.dx for h in H])
+    front = np.array([column_front(h, plan.dx, plan.dz) for h in H])
     vol = np.asarray(obs.water_volume)
     return {**score_dam_break(times, front, H[:, 0], n2, data_dir, a),
             "connected_fraction": connected_volume_fraction(F[-1]), "volume_change": float(vol[-1] / vol[0] - 1)}
