@@ -190,8 +190,9 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     module docstring. start: {name: initial value} (default: the scene's, offset 0);
     bounds: {name: (lo, hi)} (default BOUNDS); plan: default `plan(scene, solver)`.
     checkpoint: reverse mode's scheme (`simulate.checkpoint_scheme`), or "planned" for
-    the interval `simulate.checkpoint_interval` plans from measured memory (two extra
-    compiles; what runs with many steps per output, SPH at the paper spacing, need).
+    the interval `simulate.checkpoint_interval` plans from the state's and one step's
+    residuals' sizes (two traces, nothing compiled; what runs with many steps per output,
+    SPH at the paper spacing, need).
     uncertainty: also the fitted parameters' standard errors (`standard_errors`), for a
     record noise of `uncertainty` metres, or (True) the fit's residual RMS; one more
     compile (forward mode through the run; with `gradient="central"`, the Jacobian by

@@ -12,8 +12,9 @@ Two ways through the same step:
   per output instead of one per step, plus one output's residuals); where n_outputs
   states would not fit in SAVED_STATES_BUDGET, scans are nested (segments of sqrt(n)
   outputs, both levels checkpointed: about 2 sqrt(n_outputs) states, one more forward
-  pass). `checkpoint_interval` plans the steps between saved states from measured memory
-  (saved states against one stretch's residuals), for runs whose outputs span many steps.
+  pass). `checkpoint_interval` plans the steps between saved states from memory sizes read
+  at trace time (saved states against one stretch's residuals), for runs whose outputs
+  span many steps.
 
 `simulate(scene, solver, params, plan)` picks `run` for concrete params and `rollout`
 when it is being traced (under grad, vmap or jit), and returns a `Result` either way.
@@ -96,7 +97,7 @@ def checkpoint_scheme(state, n_outputs: int, checkpoint, steps_per_output: int =
     same with b = steps_per_output; or "nested" (two levels: segments of sqrt(n) outputs,
     whose outputs' states are recomputed too: one more forward pass, ~2 sqrt(n) states).
     True or "auto" takes "outputs" while n_outputs states fit in SAVED_STATES_BUDGET.
-    `checkpoint_interval` plans b from measured memory."""
+    `checkpoint_interval` plans b from traced memory sizes."""
     if checkpoint is False or checkpoint == "none":
         return "none"
     if checkpoint == "outputs":
@@ -116,21 +117,23 @@ def checkpoint_scheme(state, n_outputs: int, checkpoint, steps_per_output: int =
 
 
 def step_residual_bytes(solver, params, state=None) -> int:
-    """What reverse mode keeps per step it does not recompute [bytes]: the growth of XLA's
-    temporary memory for the gradient of `_advance` (the loop a rollout's stretch runs)
-    from 4 to 8 steps (compiled, not run; a single step's gradient fuses its forward and
-    backward and keeps nothing)."""
-    state = jax.eval_shape(solver.init, params) if state is None else state  # compiled, not run: shapes suffice
+    """What reverse mode keeps per step it does not recompute [bytes]: the growth, from 4
+    to 8 steps, of the residuals the vjp of `_advance` (the loop a rollout's stretch runs)
+    closes over, read from their shapes at trace time (nothing compiled or run; the
+    difference cancels what the loop keeps once, its invariants). Against the growth of
+    XLA's temporaries for the compiled gradient, which this replaced: the SpringChain toy
+    exact, SPH coarse Case II 1.0006x, the grid 1.05x (XLA frees a little), at 1.5 s / 17 s
+    of tracing instead of 11 s / 80 s of compiling (float64)."""
+    state = jax.eval_shape(solver.init, params) if state is None else state  # shapes suffice
 
-    def temp(k):
-        def loss(s):
-            out = _advance(solver, s, params, k)
-            return sum(jnp.sum(x) for x in jax.tree_util.tree_leaves(out) if jnp.issubdtype(x.dtype, jnp.inexact))
+    def residuals(k):
+        def advance(s):
+            return _advance(solver, s, params, k)
 
-        compiled = jax.jit(jax.grad(loss, allow_int=True)).lower(state).compile()
-        return compiled.memory_analysis().temp_size_in_bytes
+        pullback = jax.eval_shape(lambda s: jax.vjp(advance, s)[1], state)
+        return sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(pullback))
 
-    return max(0, int(temp(8) - temp(4)) // 4)
+    return max(0, int(residuals(8) - residuals(4)) // 4)
 
 
 def gradient_memory(n_steps: int, interval: int, S: int, R: int) -> int:
@@ -140,14 +143,16 @@ def gradient_memory(n_steps: int, interval: int, S: int, R: int) -> int:
     return (n_steps // interval + 1) * S + interval * (R + S)
 
 
-def checkpoint_interval(solver, params, plan, budget: int = GRADIENT_MEMORY_BUDGET) -> int | str:
+def checkpoint_interval(solver, params, plan, budget: int = GRADIENT_MEMORY_BUDGET,
+                        residual_bytes: int | None = None) -> int | str:
     """The steps b between saved states for one-level checkpointing (`rollout`), planned
     from measured memory (`gradient_memory`): n/b saved states against one stretch of b
     steps' residuals, smallest near b = sqrt(n S / (R + S)); among the intervals up to
     steps_per_output and its multiples, the one nearest that optimum that fits the budget.
-    "nested" when none fits."""
-    state = jax.eval_shape(solver.init, params)  # sizes and a program to compile: shapes suffice
-    S, R = state_bytes(state), step_residual_bytes(solver, params, state)
+    "nested" when none fits. residual_bytes: `step_residual_bytes`, if already measured."""
+    state = jax.eval_shape(solver.init, params)  # shapes suffice
+    S = state_bytes(state)
+    R = step_residual_bytes(solver, params, state) if residual_bytes is None else residual_bytes
     spo, n = plan.steps_per_output, plan.n_steps
     candidates = list(range(1, spo + 1)) + [m * spo for m in range(2, plan.n_outputs + 1)]
     fitting = [b for b in candidates if gradient_memory(n, b, S, R) <= budget]
