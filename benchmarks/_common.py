@@ -62,12 +62,26 @@ def now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
+HOST_REFERENCE_MAX_AGE_S = 300.0  # a script writing its JSON after every point measures the host once in 5 min
+_host = {"at": -float("inf"), "value": None}
+
+
+def recent_host_reference() -> dict:
+    """`host_reference`, measured again when the last measurement in this process is older
+    than HOST_REFERENCE_MAX_AGE_S (each takes ~2.4 s; the quick suite wrote ~35 files),
+    with the UTC time it was measured."""
+    if time.monotonic() - _host["at"] > HOST_REFERENCE_MAX_AGE_S:
+        _host["value"] = {**host_reference(), "measured": now()}
+        _host["at"] = time.monotonic()
+    return _host["value"]
+
+
 def machine() -> dict:
     dev = jax.devices()[0]
     return {"jax": jax.__version__, "backend": jax.default_backend(), "device": str(dev.device_kind),
             "cpu_count": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
             "date": now(), "commit": commit(),
-            "host_reference": host_reference()}
+            "host_reference": recent_host_reference()}
 
 
 def block(tree):

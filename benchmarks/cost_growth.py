@@ -19,7 +19,9 @@ benchmarks, item 5).
 
     python benchmarks/cost_growth.py [--repeats 3] [--quick] [--parts size,gradient,batch]
     # -> results/cost_growth.json, cost_growth.png; parts not rerun are kept from the last
-    # results file, each part with the date it was measured
+    # results file, each part with the date it was measured (the quick suite runs
+    # --parts size,batch: the gradient's compiles, ~75 s a length, were a third of its
+    # time; gradient_cost.py's quick run compiles and times the same gradient)
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, earlier, memory_bytes, now, save_figure, write
+from _common import RESULTS, compile_and_time, earlier, now, save_figure, write
 from jax import lax
 
 import plungerjax as pj
@@ -68,7 +70,7 @@ def size_point(solver_name, factor, steps, repeats):
         return lax.fori_loop(0, steps, lambda _, q: solver.step(q, p), s)
 
     timing, _ = compile_and_time(window, state, params, repeats=repeats)
-    mem = memory_bytes(window.lower(state, params).compile())
+    mem = timing["memory"]
     n = plan.nx * plan.nz if solver_name == "rans" else solver.n_particles
     per_step = timing["median_s"] / steps
     return {"factor": factor, "size": n, "unit": "cells" if solver_name == "rans" else "particles",
@@ -92,8 +94,7 @@ def gradient_point(n_out, repeats):
     t_fwd, _ = compile_and_time(fwd, mu, repeats=repeats)
     t_grad, g = compile_and_time(grad, mu, repeats=repeats)
     return {"n_outputs": n_out, "steps": plan.n_steps, "simulated_s": plan.n_steps * plan.dt,
-            "forward": {**t_fwd, "memory": memory_bytes(fwd.lower(mu).compile())},
-            "gradient": {**t_grad, "memory": memory_bytes(grad.lower(mu).compile())},
+            "forward": t_fwd, "gradient": t_grad,  # each with XLA's memory for its compiled program
             "gradient_over_forward": t_grad["median_s"] / t_fwd["median_s"], "d_loss_d_mu": float(g)}
 
 
@@ -111,7 +112,7 @@ def batch_points(solver_name, batches, t_end, repeats):
     for B in batches:
         batch = member_params(base, {"start": starts[:B]}, jnp.float32)
         timing, _ = compile_and_time(batched, batch, repeats=repeats)
-        mem = memory_bytes(batched.lower(batch).compile())
+        mem = timing["memory"]
         pts.append({"batch": B, **timing, "s_per_member": timing["median_s"] / B, "memory": mem,
                     "bytes_per_member": (mem["temp"] + mem["output"]) / B})
     return pts
@@ -125,6 +126,8 @@ def chart(out, path):
 
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
     for name, c in (("rans", "C0"), ("sph", "C3")):
+        if name not in out["size"]:
+            continue
         pts = out["size"][name]["points"]
         n = [p["size"] for p in pts]
         ax[0].loglog(n, [p["s_per_step"] for p in pts], "o-", color=c,
@@ -133,23 +136,29 @@ def chart(out, path):
                      label=f"{name}: memory/1000 [MiB] ~ N^{out['size'][name]['memory_exponent']:.2f}")
     ax[0].set_xlabel("cells / particles")
     ax[0].set_ylabel("seconds per step")
-    ax[0].legend(fontsize=7)
-    g = out["gradient"]["points"]
+    g = out["gradient"].get("points", [])
     s = [p["steps"] for p in g]
-    ax[1].loglog(s, [p["forward"]["median_s"] for p in g], "o-", label="forward")
-    ax[1].loglog(s, [p["gradient"]["median_s"] for p in g], "s-", label="gradient (checkpointed)")
-    ax[1].loglog(s, [p["gradient"]["memory"]["total"] / 2**20 for p in g], "^--", label="gradient memory [MiB]")
+    if g:
+        ax[1].loglog(s, [p["forward"]["median_s"] for p in g], "o-", label="forward")
+        ax[1].loglog(s, [p["gradient"]["median_s"] for p in g], "s-", label="gradient (checkpointed)")
+        ax[1].loglog(s, [p["gradient"]["memory"]["total"] / 2**20 for p in g], "^--", label="gradient memory [MiB]")
     ax[1].set_xlabel("steps")
     ax[1].set_ylabel("seconds")
-    ax[1].legend(fontsize=7)
     ax[1].set_title("grid, coarse, float64: d(misfit)/d(mu)")
     for name, c in (("rans", "C0"), ("sph", "C3")):
+        if name not in out["batch"]:
+            continue
         b = out["batch"][name]["points"]
         ax[2].plot([p["batch"] for p in b], [p["s_per_member"] for p in b], "o-", color=c, label=name)
     ax[2].set_xlabel("batch size (vmap)")
     ax[2].set_ylabel("seconds per member")
     ax[2].set_xscale("log", base=2)
-    ax[2].legend(fontsize=7)
+    for a in ax:
+        if a.lines:
+            a.legend(fontsize=7)
+        else:  # a part neither this run nor the last results file measured (--parts)
+            a.text(0.5, 0.5, "not measured\n(cost_growth.py --parts)", ha="center", va="center",
+                   transform=a.transAxes, color="0.4")
     fig.tight_layout()
     save_figure(fig, path)
 

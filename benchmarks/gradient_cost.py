@@ -17,7 +17,8 @@ With `--paper-ratio T` instead: the planned gradient's wall time over the forwar
 the paper preset (float32), from release over T s (one run each, compile apart), written to
 results/gradient_cost_paper.json.
 
-    python benchmarks/gradient_cost.py [--t-end 0.12] [--repeats 3] [--solvers rans,sph] [--paper-memory]
+    python benchmarks/gradient_cost.py [--t-end 0.12] [--repeats 3] [--solvers rans,sph]
+        [--schemes outputs,nested,planned] [--paper-memory]
     python benchmarks/gradient_cost.py --paper-ratio 0.4
 """
 
@@ -30,7 +31,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import compile_and_time, earlier, machine, memory_bytes, write  # noqa: E402
+from _common import compile_and_time, earlier, memory_bytes, now, write  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
 from plungerjax.simulate import (  # noqa: E402
@@ -63,21 +64,21 @@ def _problem(solver_name, resolution, precision, t_end):
     return solver, plan, params, name, loss
 
 
-def one_solver(solver_name, resolution, precision, t_end, repeats) -> dict:
+def one_solver(solver_name, resolution, precision, t_end, repeats, schemes=SCHEMES) -> dict:
     solver, plan, params, name, loss = _problem(solver_name, resolution, precision, t_end)
     x = jnp.asarray(getattr(params, name))
     state = solver.init(params)
     S, R = state_bytes(state), step_residual_bytes(solver, params, state)
-    planned = checkpoint_interval(solver, params, plan)
+    planned = checkpoint_interval(solver, params, plan, residual_bytes=R)
     fwd = jax.jit(lambda v: loss(v, "none"))
     t_fwd, _ = compile_and_time(fwd, x, repeats=repeats)
-    out = {"solver": solver_name, "date": machine()["date"], "param": name, "resolution": resolution, "precision": precision,
+    out = {"solver": solver_name, "date": now(), "param": name, "resolution": resolution, "precision": precision,
            "t_end": plan.n_steps * plan.dt, "steps": plan.n_steps, "outputs": plan.n_outputs,
            "steps_per_output": plan.steps_per_output, "state_bytes": S, "step_residual_bytes": R,
            "planned_interval": planned, "default_scheme": checkpoint_scheme(state, plan.n_outputs, True,
                                                                             plan.steps_per_output),
            "forward": t_fwd, "schemes": {}}
-    for scheme in SCHEMES:
+    for scheme in schemes:
         c = planned if scheme == "planned" else scheme
         grad = jax.jit(jax.grad(lambda v, c=c: loss(v, c)))
         t_grad, g = compile_and_time(grad, x, repeats=repeats)
@@ -90,7 +91,7 @@ def one_solver(solver_name, resolution, precision, t_end, repeats) -> dict:
         print(f"{solver_name} {scheme} ({c}): gradient {t_grad['median_s']:.2f} s = "
               f"{out['schemes'][scheme]['over_forward']:.2f} x forward ({t_fwd['median_s']:.2f} s), "
               f"d/d{name} {float(g):.6g}, temp {mem['temp'] / 2**20:.0f} MiB", flush=True)
-    g = [out["schemes"][s]["gradient"] for s in SCHEMES]
+    g = [out["schemes"][s]["gradient"] for s in schemes]
     out["schemes_largest_relative_difference"] = (max(g) - min(g)) / max(abs(g[0]), 1e-300)
     return out
 
@@ -103,7 +104,7 @@ def paper_memory(solver_name) -> dict:
     state = solver.init(params)
     S, R = state_bytes(state), step_residual_bytes(solver, params, state)
     b = checkpoint_interval(solver, params, plan)
-    out = {"solver": solver_name, "date": machine()["date"], "planned_interval": b, "steps": plan.n_steps,
+    out = {"solver": solver_name, "date": now(), "planned_interval": b, "steps": plan.n_steps,
            "outputs": plan.n_outputs,
            "steps_per_output": plan.steps_per_output, "state_bytes": S, "step_residual_bytes": R,
            "estimated_bytes": gradient_memory(plan.n_steps, b, S, R) if isinstance(b, int) else None}
@@ -124,7 +125,7 @@ def paper_ratio(solver_name, t_end, repeats) -> dict:
     t_fwd, _ = compile_and_time(fwd, x, repeats=repeats)
     grad = jax.jit(jax.grad(lambda v: loss(v, b)))
     t_grad, g = compile_and_time(grad, x, repeats=repeats)
-    out = {"solver": solver_name, "date": machine()["date"], "param": name, "t_end": plan.n_steps * plan.dt, "steps": plan.n_steps,
+    out = {"solver": solver_name, "date": now(), "param": name, "t_end": plan.n_steps * plan.dt, "steps": plan.n_steps,
            "planned_interval": b, "forward": t_fwd, "gradient": {**t_grad, "value": float(g)},
            "over_forward": t_grad["median_s"] / t_fwd["median_s"], "memory": t_grad["memory"]}
     print(f"{solver_name} paper float32 {out['t_end']:.2f} s: gradient {t_grad['median_s']:.1f} s = "
@@ -146,17 +147,20 @@ def main() -> None:
     ap.add_argument("--precision", default="float64")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--solvers", default="rans,sph")
+    ap.add_argument("--schemes", default=",".join(SCHEMES), help=f"comma list of: {', '.join(SCHEMES)}")
     ap.add_argument("--paper-memory", action="store_true", help="also compile the 2 s paper-preset gradients")
     ap.add_argument("--paper-ratio", type=float, default=0.0, metavar="T",
                     help="only: time the planned gradient against the forward run at the paper preset over T s")
     a = ap.parse_args()
-    solvers = a.solvers.split(",")
+    solvers, schemes = a.solvers.split(","), tuple(a.schemes.split(","))
+    if not set(schemes) <= set(SCHEMES):
+        ap.error(f"--schemes: {a.schemes!r}, expected a comma list of {', '.join(SCHEMES)}")
     if a.paper_ratio:  # its own file: the coarse study is not rerun
         entries = {s: paper_ratio(s, a.paper_ratio, 1) for s in solvers}
         write("gradient_cost_paper", {"case": CASE, "paper_ratio": {**_earlier("gradient_cost_paper", "paper_ratio"),
                                                                      **entries}})
         return
-    entries = {s: one_solver(s, a.resolution, a.precision, a.t_end, a.repeats) for s in solvers}
+    entries = {s: one_solver(s, a.resolution, a.precision, a.t_end, a.repeats, schemes) for s in solvers}
     out = {"case": CASE, "solvers": {**_earlier("gradient_cost", "solvers"), **entries}}
     if a.paper_memory:
         out["paper_2s"] = {**_earlier("gradient_cost", "paper_2s"), **{s: paper_memory(s) for s in solvers}}

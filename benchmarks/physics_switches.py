@@ -11,6 +11,7 @@ pressure cell), and SPH's switches (kernel, delta-SPH) change the scheme, not it
 they are in sph_validation.py.
 
     python benchmarks/physics_switches.py [--resolution coarse] [--t-end 1.2] [--repeats 1]
+        [--variants reference,float32,laminar,outlet_0.25,outlet_0.10,float32_laminar]
 """
 
 from __future__ import annotations
@@ -25,13 +26,13 @@ import plungerjax as pj
 from plungerjax.simulate import rollout
 from plungerjax.solver import get_solver
 
-VARIANTS = {  # name: (precision, plan switches)
-    "reference (float64, k-epsilon)": ("float64", {}),
-    "float32": ("float32", {}),
-    "laminar": ("float64", {"turbulence": "laminar"}),
-    "outlet 0.25 m past the last gauge": ("float64", {"outlet_buffer": 0.25}),
-    "outlet 0.10 m past the last gauge": ("float64", {"outlet_buffer": 0.10}),
-    "float32 + laminar": ("float32", {"turbulence": "laminar"}),
+VARIANTS = {  # key: (name, precision, plan switches); the first is the reference
+    "reference": ("reference (float64, k-epsilon)", "float64", {}),
+    "float32": ("float32", "float32", {}),
+    "laminar": ("laminar", "float64", {"turbulence": "laminar"}),
+    "outlet_0.25": ("outlet 0.25 m past the last gauge", "float64", {"outlet_buffer": 0.25}),
+    "outlet_0.10": ("outlet 0.10 m past the last gauge", "float64", {"outlet_buffer": 0.10}),
+    "float32_laminar": ("float32 + laminar", "float32", {"turbulence": "laminar"}),
 }
 
 
@@ -49,11 +50,16 @@ def main() -> None:
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--t-end", type=float, default=1.2)
     ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--variants", default=",".join(VARIANTS), help="comma list (the reference always runs, first)")
     args = ap.parse_args()
+    keys = ["reference"] + [k for k in args.variants.split(",") if k != "reference"]
+    unknown = [k for k in keys if k not in VARIANTS]
+    if unknown:
+        ap.error(f"--variants: unknown {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
     jax.config.update("jax_enable_x64", True)
     scene = pj.from_name("L10H10P3")
     rows, ref = {}, None
-    for name, (precision, switches) in VARIANTS.items():
+    for name, precision, switches in (VARIANTS[k] for k in keys):
         plan, timing, eta, z = one(scene, args.resolution, args.t_end, precision, switches, args.repeats)
         if ref is None:
             ref = (timing, eta, z)

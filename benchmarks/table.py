@@ -294,7 +294,10 @@ def gradient_cost_table(d) -> list[str]:
     for name, r in d["solvers"].items():
         cells = []
         for scheme in ("outputs", "nested", "planned"):
-            x = r["schemes"][scheme]
+            x = r["schemes"].get(scheme)
+            if x is None:  # not run (gradient_cost.py --schemes)
+                cells.append("-")
+                continue
             label = f" (every {x['checkpoint']} steps)" if scheme == "planned" else ""
             cells.append(f"{x['over_forward']:.2f}x, {x['memory']['total'] / 2**20:.0f} MiB{label}")
         rows.append(f"| {SOLVER_NAMES.get(name, name)}, d/d({r['param']}), {r['resolution']}, {r['precision']}, "
