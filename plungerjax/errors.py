@@ -28,20 +28,28 @@ class SolverNotAvailable(PlungerError, NotImplementedError):
 
 
 class SimulationDiverged(PlungerError, RuntimeError):
-    """A run stopped by a guard: names step, time, quantity, value and limit."""
+    """A run stopped by a guard: names step, time, quantity, value and limit; where a shorter
+    step may cure it, suggests DT_HINT_FACTOR times the run's dt_scale."""
 
-    def __init__(self, step: int, time: float, quantity: str, value: float, limit: str):
+    def __init__(self, step: int, time: float, quantity: str, value: float, limit: str, dt_scale: float = 1.0):
         self.step, self.time, self.quantity, self.value, self.limit = step, time, quantity, value, limit
+        self.dt_scale = dt_scale
         super().__init__(
             f"simulation diverged at step {step} (t = {time:.6g} s): {quantity} = {value:.6g}, limit {limit}"
-            f"{DT_HINT if quantity.split()[0] in STEP_LIMITED else ''}"
+            f"{dt_hint(dt_scale) if quantity.split()[0] in STEP_LIMITED else ''}"
         )
 
 
 # guards that a shorter time step relieves, and what to say
 STEP_LIMITED = ("CFL", "Mach", "time", "density", "state")
-DT_HINT = ("; a shorter time step may cure it: plan(..., dt_scale=0.8) or --dt-scale 0.8 "
-           "(the plan's speed bound was exceeded)")
+DT_HINT_FACTOR = 0.8
+
+
+def dt_hint(dt_scale: float = 1.0) -> str:
+    """The advice for a run at `dt_scale` (plan switch) stopped by a step-limited guard."""
+    new = f"{DT_HINT_FACTOR * dt_scale:.3g}"
+    return (f"; a shorter time step may cure it: plan(..., dt_scale={new}) or --dt-scale {new} "
+            f"(this run's dt_scale: {dt_scale:g}; the plan's speed bound was exceeded)")
 
 
 class SweepMemberFailed(PlungerError, RuntimeError):

@@ -103,6 +103,7 @@ class Plan:
     sph_kernel:      "johnson" (the paper's, Eqs. 17-18) or "wendland" (SPH).
     density_diffusion: delta-SPH coefficient (0: off, the paper's scheme; 0.1 typical).
     box_motion:      "dynamic" (dynamic equilibrium) or "prescribed" (a trajectory; SPH).
+    dt_scale:        the multiple of the bounds' dt this plan was made with (plan switch).
     """
 
     solver: str
@@ -132,6 +133,7 @@ class Plan:
     sph_kernel: str = "johnson"
     density_diffusion: float = 0.0
     box_motion: str = "dynamic"
+    dt_scale: float = 1.0
 
     @property
     def t_end(self) -> float:
@@ -357,7 +359,7 @@ def plan(
         dx=dx, dz=dz, nx=nx, nz=nz, dp=dp, h=h, c0=c0, dt=dt,
         n_steps=n_outputs * steps_per_output, steps_per_output=steps_per_output,
         n_outputs=n_outputs, snapshot_outputs=snaps, chunk_outputs=10,
-        u_max=u_max, stop_length=stop_length, outlet=outlet, density_diffusion=0.0,
+        u_max=u_max, stop_length=stop_length, outlet=outlet, density_diffusion=0.0, dt_scale=float(dt_scale),
     )  # fmt: skip
     allowed = {"friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),
                "bottom": ("free-slip", "smooth-wall"), "outlet": ("radiation", "wall"), "chunk_outputs": None,

@@ -241,11 +241,11 @@ def check_guards(finite, values, limits, plan, offset: int = 0) -> None:
     k = offset + int(first)
     step, t = k * plan.steps_per_output, k * plan.output_dt
     if not finite[first]:
-        raise SimulationDiverged(step, t, "state", float("nan"), "finite (NaN or Inf found)")
+        raise SimulationDiverged(step, t, "state", float("nan"), "finite (NaN or Inf found)", plan.dt_scale)
     for name, v in values.items():
         v = np.asarray(v)
         if not v[first] <= limits[name]:
-            raise SimulationDiverged(step, t, name, float(v[first]), f"<= {limits[name]:.6g}")
+            raise SimulationDiverged(step, t, name, float(v[first]), f"<= {limits[name]:.6g}", plan.dt_scale)
 
 
 def _chunk_plan(plan) -> list[int]:

@@ -77,7 +77,10 @@ def test_dt_scale_shortens_the_step_and_is_bounded():
     for bad in (0.0, -1.0, 11.0):
         with pytest.raises(pj.SceneError, match="dt_scale"):
             pj.plan(scene, "rans", resolution="coarse", dt_scale=bad)
-    assert "dt_scale" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5"))
+    assert "dt_scale=0.8" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5"))
+    # the advice is relative to the run's own step: a run at dt x 4 is told x 3.2, not 0.8
+    assert half.dt_scale == 0.5 and base.dt_scale == 1.0
+    assert "dt_scale=3.2" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5", dt_scale=4.0))
     assert "dt_scale" not in str(SimulationDiverged(9, 0.1, "water particles through a wall", 1, "<= 0"))
 
 

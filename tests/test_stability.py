@@ -46,14 +46,14 @@ def test_an_sph_step_far_beyond_the_plan_stops_with_the_cause(tmp_path):
     """Case II, coarse SPH, dt x 8: the stability map's first multiple where SPH stops (it
     completes every drop and density up to x 6, an acoustic CFL of 1.2). The impact's
     accelerations break the force limit dt <= 0.25 sqrt(h / |a|) at t = 0.09 s (map:
-    1.62); the run stops naming the step, the time and the cause, and writes no results
-    file. At the planned dt the same run is far inside: it completes (tested elsewhere)."""
+    1.62); the run stops naming the step, the time and the cause, advises 0.8 of its own
+    step (dt_scale 6.4: x 6 is inside the map), and writes no results file. At the planned dt the same run is far inside: it completes (tested elsewhere)."""
     scene = pj.from_name("L10H10P3")
     plan = pj.plan(scene, "sph", resolution="coarse", t_end=0.2, dt_scale=8.0)
     with pytest.raises(SimulationDiverged, match=r"at step \d+ \(t = [0-9.]+ s\): time step over its force limit"
                        ) as e:
         pj.simulate(scene, "sph", plan=plan, progress=False, out=tmp_path)
-    assert "dt_scale" in str(e.value) and 0.07 < e.value.time < 0.2  # the box meets the water at 0.078 s
+    assert "dt_scale=6.4" in str(e.value) and 0.07 < e.value.time < 0.2  # the box meets the water at 0.078 s
     assert not list(tmp_path.glob("*.h5"))
 
 
