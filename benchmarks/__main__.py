@@ -21,14 +21,17 @@ HERE = Path(__file__).resolve().parent
 
 # the quick suite's grid validation cases (the outlet, the solitary 0.1, the bed variants and
 # the convergence study took 170 of its 238 s)
-GRID_VALIDATION_QUICK = "still_water,standing_wave,sloshing,solitary_0.3,dam_break_n2-1,dam_break_n2-2"
+GRID_VALIDATION_QUICK = "still_water,sloshing,solitary_0.3,dam_break_n2-1"
+SPH_VALIDATION_QUICK = ("still_water,floating_box_500,dam_break_n2-1 [paper],dam_break_n2-1 [delta-SPH 0.1],"
+                        "dam_break_n2-1 [wendland]")
 # name: (script, full-mode arguments, quick-mode arguments)
 SUITE = {
     "grid_speed": ("grid_speed.py", [], ["--window", "0.01", "--repeats", "2", "--resolution", "coarse",
-                                         "--precisions", "float32"]),
+                                         "--precisions", "float32", "--no-split"]),
     "grid_validation": ("grid_validation.py", [], ["--quick", "--only", GRID_VALIDATION_QUICK]),
-    "sph_speed": ("sph_speed.py", [], ["--window", "50", "--repeats", "2", "--resolution", "coarse"]),
-    "sph_validation": ("sph_validation.py", [], ["--quick"]),
+    "sph_speed": ("sph_speed.py", [], ["--window", "50", "--repeats", "2", "--resolution", "coarse",
+                                       "--precisions", "float32"]),
+    "sph_validation": ("sph_validation.py", [], ["--quick", "--only", SPH_VALIDATION_QUICK]),
     "sph_cases": ("sph_cases.py", [], ["--resolution", "coarse", "--cases", "II", "--t-end", "0.5"]),
     "sph_bottom_stop": ("sph_bottom_stop.py", [], ["--t-ends", "0.8", "--variants", "delta=0.1"]),
     "sweep_speed": ("sweep_speed.py", ["--table1", "--table1-solvers", "rans,sph"],
@@ -36,12 +39,12 @@ SUITE = {
     "stability": ("stability.py", [], ["--quick"]),  # after sweep_speed: reads its Table 1 files
     "physics_switches": ("physics_switches.py", ["--resolution", "paper"],  # quick: to the crest at 0.40 m
                          ["--t-end", "0.45", "--variants", "float32,laminar"]),
-    "pressure_solve": ("pressure_solve.py", [], ["--resolution", "coarse", "--times", "0.2,0.4", "--repeats", "2"]),
-    "roofline": ("roofline.py", [], ["--quick", "--repeats", "3"]),
+    "pressure_solve": ("pressure_solve.py", [], ["--resolution", "coarse", "--times", "0.2", "--repeats", "2"]),
+    "roofline": ("roofline.py", [], ["--quick", "--repeats", "3", "--precisions", "float32"]),
     "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1", "--parts", "size,batch"]),
     "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1", "--solvers", "rans",
                                                       "--schemes", "planned"]),
-    "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a,d", "--precisions", "float32"]),
+    "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a", "--precisions", "float32"]),
     "interfoam_dambreak": ("interfoam_dambreak.py", [], ["--quick"]),  # says so and skips without interFoam
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
 }

@@ -9,7 +9,8 @@ momentum advection, the pressure solve (with the box coupling) and VOF, each par
 alone on the same state (median of repeats). Ratios: float64 over float32 (same process).
 The host's speed (`_common.host_reference`) at the start and at the end (in `machine`).
 
-    python benchmarks/grid_speed.py [--window 0.05] [--repeats 3] [--resolution paper]   # -> results/grid_speed.json
+    python benchmarks/grid_speed.py [--window 0.05] [--repeats 3] [--resolution paper]
+        [--precisions float32,float64] [--no-split]   # -> results/grid_speed.json
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ def stage_split(solver, s, params):
     return parts
 
 
-def one_precision(precision, window, repeats, resolution="paper"):
+def one_precision(precision, window, repeats, resolution="paper", split=True):
     scene = pj.from_name("L10H10P3")
     plan = pj.plan(scene, "rans", resolution=resolution, precision=precision, t_end=0.2)
     solver = get_solver("rans", scene, plan)
@@ -95,7 +96,7 @@ def one_precision(precision, window, repeats, resolution="paper"):
         "wall_s_per_step": timing["median_s"] / n,
         "cg_iterations_per_step": {"mean": float(its.mean()), "max": int(its.max())},
         "warmup_run_to_0.2s_wall_s": warmup_s,
-        "stage_split_s": stage_split(solver, state, params),
+        **({"stage_split_s": stage_split(solver, state, params)} if split else {}),
     }
 
 
@@ -105,10 +106,11 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--resolution", default="paper", help="preset (the quick suite: coarse)")
     ap.add_argument("--precisions", default="float32,float64", help="comma list (the ratio needs both)")
+    ap.add_argument("--no-split", action="store_true", help="skip the parts of the step jitted alone (7 compiles)")
     a = ap.parse_args()
     out = {"case": "L10H10P3", "resolution": a.resolution, "host_reference_start": host_reference(), "precisions": {}}
     for p in a.precisions.split(","):
-        out["precisions"][p] = one_precision(p, a.window, a.repeats, a.resolution)
+        out["precisions"][p] = one_precision(p, a.window, a.repeats, a.resolution, not a.no_split)
         print(p, out["precisions"][p], flush=True)
     if {"float32", "float64"} <= set(out["precisions"]):
         f32, f64 = out["precisions"]["float32"], out["precisions"]["float64"]

@@ -19,7 +19,8 @@ set stays in cache (the coarse preset's, and the gathers' reuse of a particle's
 neighbours) can run above the DRAM roofline, which then says that the kernel is not
 bandwidth-bound, and its distance from the FLOP peak is the figure to read.
 
-    python benchmarks/roofline.py [--repeats 7] [--quick]   # -> results/roofline.json, roofline.png
+    python benchmarks/roofline.py [--repeats 7] [--quick] [--precisions float32,float64]
+    # -> results/roofline.json, roofline.png
 """
 
 from __future__ import annotations
@@ -132,6 +133,8 @@ def chart(out, path):
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     ai = jnp.logspace(-3, 2, 200)
     for prec, style in (("float32", "-"), ("float64", "--")):
+        if prec not in out["machine_peaks"]:  # --precisions
+            continue
         m = out["machine_peaks"][prec]
         bw, pk = m["triad"]["GB_per_s"], m["matmul"]["GFLOP_per_s"]
         ax.loglog(ai, jnp.minimum(pk, ai * bw), "k" + style, lw=1, label=f"roofline {prec} (DRAM triad)")
@@ -140,6 +143,8 @@ def chart(out, path):
             ax.loglog(ai, jnp.minimum(pk, ai * bwc), color="0.6", ls=style, lw=1, label=f"{prec}, in-cache triad")
     for name, marker in (("sph_pair_loop", "o"), ("cg_iteration", "s")):
         for prec, colour in (("float32", "C0"), ("float64", "C3")):
+            if prec not in out["kernels"][name]:
+                continue
             k = out["kernels"][name][prec]
             ax.loglog(k["intensity_flop_per_byte"], k["GFLOP_per_s"], marker, color=colour,
                       label=f"{name} {prec} ({100 * k['fraction_of_roofline']:.0f}% of bound)")
@@ -155,13 +160,15 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--quick", action="store_true", help="coarse preset, smaller machine probes")
+    ap.add_argument("--precisions", default="float32,float64", help="comma list")
     a = ap.parse_args()
     res = "coarse" if a.quick else "paper"
     n_triad, n_mm = (2**23, 1024) if a.quick else (2**26, 2048)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     out = {"resolution": res, "cores": cores, "machine_peaks": {}, "kernels": {"sph_pair_loop": {},
                                                                                "cg_iteration": {}}}
-    for prec, dtype in (("float32", jnp.float32), ("float64", jnp.float64)):
+    for prec in a.precisions.split(","):
+        dtype = jnp.dtype(prec)
         peaks = {"triad": triad_bandwidth(dtype, n_triad, a.repeats), "matmul": matmul_flops(dtype, n_mm, a.repeats),
                  "triad_in_cache": triad_bandwidth(dtype, N_CACHE_TRIAD, max(a.repeats, 21))}
         out["machine_peaks"][prec] = peaks

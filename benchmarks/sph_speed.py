@@ -131,8 +131,9 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--pysph", metavar="PYTHON", help="PySPH's interpreter (its own venv): measure it too")
     ap.add_argument("--resolution", default="paper", help="Case II's preset (the quick suite: coarse)")
+    ap.add_argument("--precisions", default="float32,float64", help="comma list (the ratio needs both; float32 first)")
     a = ap.parse_args()
-    out = {p: one_precision(p, a.window, a.repeats, a.resolution) for p in ("float32", "float64")}
+    out = {p: one_precision(p, a.window, a.repeats, a.resolution) for p in a.precisions.split(",")}
     out["resolution"] = a.resolution
     out["dam_break_like_pysph"] = ours_db = dam_break_like_pysph(a.window, a.repeats)
     if a.pysph:
@@ -140,8 +141,9 @@ def main():
         out["ratios_measured"] = {f"ours_over_pysph_{m}": ours_db["particle_steps_per_s"] / r["particle_steps_per_s"]
                                   for m, r in out["pysph_dam_break"].items()}
     ours = out["float32"]["particle_steps_per_cpu_s"]
-    out["ratios"] = {"float64_over_float32_time": out["float64"]["median_s"] / out["float32"]["median_s"],
-                     **{f"ours_over_{k}": ours / v for k, v in REFERENCE.items()}}
+    out["ratios"] = {f"ours_over_{k}": ours / v for k, v in REFERENCE.items()}
+    if "float64" in out:
+        out["ratios"]["float64_over_float32_time"] = out["float64"]["median_s"] / out["float32"]["median_s"]
     out["reference_per_cpu_s"] = REFERENCE
     print(out)
     write("sph_speed", out)

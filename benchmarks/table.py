@@ -22,12 +22,12 @@ def speed_table(d) -> list[str]:
             "| turbulence | connectivity | advection | pressure + box | VOF | whole step [ms] |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p, r in d["precisions"].items():
-        s = r["stage_split_s"]
+        s = r.get("stage_split_s", {})  # absent: grid_speed.py --no-split
         rows.append(f"| {p} | {r['grid'][0]} x {r['grid'][1]} | {r['dt']:.2e} | {r['wall_s_per_simulated_s']:.0f} "
                     f"| {r['compile_s']:.1f} | {r['cg_iterations_per_step']['mean']:.1f} "
                     + " ".join(f"| {1e3 * s[k]:.1f} ms" if k in s else "| -"
                                for k in ("turbulence", "connectivity", "momentum_advection", "pressure_and_box", "vof"))
-                    + f" | {1e3 * s['whole_step']:.1f} |")
+                    + (f" | {1e3 * s['whole_step']:.1f} |" if s else " | - |"))
     rows.append("")
     ratio = d.get("ratio_float64_over_float32")
     rows.append((f"float64 / float32 wall time: {ratio:.2f}." if ratio else "") + host_speed(d))
@@ -65,7 +65,7 @@ def sph_speed_table(d) -> list[str]:
             "| precision | particles | dt [s] | particle-steps / s | per CPU-second | wall s / simulated s | compile [s] "
             "| list build (share of steps) | water momentum | boundary | continuity | list width (longest) |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for p in ("float32", "float64"):
+    for p in (p for p in ("float32", "float64") if p in d):  # sph_speed.py --precisions
         r = d[p]
         s = r["split_s"]
         rows.append(f"| {p} | {r['particles']} | {r['dt']:.2e} | {r['particle_steps_per_s']:.3g} "
@@ -74,7 +74,8 @@ def sph_speed_table(d) -> list[str]:
                     + " ".join(f"| {1e3 * s[k]:.2f} ms" for k in ("water_momentum", "boundary", "continuity"))
                     + f" | {r['pair_list_width'][0]} ({r['longest_lists'][0]}) |")
     q = d["ratios"]
-    rows += ["", f"float64 / float32 time: {q['float64_over_float32_time']:.2f}. Per CPU-second (float32) against the "
+    ratio = f"float64 / float32 time: {q['float64_over_float32_time']:.2f}. " if "float64_over_float32_time" in q else ""
+    rows += ["", ratio + "Per CPU-second (float32) against the "
              f"issue's reference points: {q['ours_over_pysph']:.2f}x PySPH (2.0e5), {q['ours_over_jax_sph']:.2f}x "
              f"jax-sph (1e5), {q['ours_over_dualsphysics_cpu']:.2f}x DualSPHysics 5.4 CPU (1.3e6)." + host_speed(d)]
     if "pysph_dam_break" in d:
