@@ -38,10 +38,12 @@ SUITE = {
                     ["--t-end", "0.05", "--repeats", "1"]),
     "stability": ("stability.py", [], ["--quick"]),  # after sweep_speed: reads its Table 1 files
     "physics_switches": ("physics_switches.py", ["--resolution", "paper"],  # quick: to the crest at 0.40 m
-                         ["--t-end", "0.45", "--variants", "float32,laminar"]),
+                         ["--t-end", "0.45", "--variants", "float32"]),
     "pressure_solve": ("pressure_solve.py", [], ["--resolution", "coarse", "--times", "0.2", "--repeats", "2"]),
     "roofline": ("roofline.py", [], ["--quick", "--repeats", "3", "--precisions", "float32"]),
-    "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1", "--parts", "size,batch"]),
+    # quick: the size part only (its gradient part is gradient_cost's gradient at two lengths, its batch part
+    # sweep_speed's vmap at two sizes: 130 and 45 s of compiles)
+    "cost_growth": ("cost_growth.py", [], ["--quick", "--repeats", "1", "--parts", "size"]),
     "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1", "--solvers", "rans",
                                                       "--schemes", "planned"]),
     "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a", "--precisions", "float32"]),

@@ -20,8 +20,9 @@ benchmarks, item 5).
     python benchmarks/cost_growth.py [--repeats 3] [--quick] [--parts size,gradient,batch]
     # -> results/cost_growth.json, cost_growth.png; parts not rerun are kept from the last
     # results file, each part with the date it was measured (the quick suite runs
-    # --parts size,batch: the gradient's compiles, ~75 s a length, were a third of its
-    # time; gradient_cost.py's quick run compiles and times the same gradient)
+    # --parts size: the gradient's compiles, ~75 s a length, were a third of its time, and
+    # gradient_cost.py's quick run compiles and times the same gradient; sweep_speed.py's
+    # quick run times a vmapped batch against one member)
 """
 
 from __future__ import annotations
