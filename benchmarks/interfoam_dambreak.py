@@ -290,13 +290,13 @@ def main() -> None:
     ap.add_argument("--precisions", default="float64,float32", help="ours")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--parallel", type=int, default=2, help="MPI ranks of the parallel interFoam run (1: none)")
-    ap.add_argument("--quick", action="store_true", help="two coarse spacings, float32, one repeat")
+    ap.add_argument("--quick", action="store_true", help="the coarsest spacing, float32, one repeat")
     a = ap.parse_args()
     env = openfoam_env()
     if env is None:
         print("interFoam is not installed (Debian: apt-get install openfoam): nothing measured, nothing written")
         return
-    factors = [2.83, 2.0] if a.quick else [float(x) for x in a.factors.split(",")]
+    factors = [2.83] if a.quick else [float(x) for x in a.factors.split(",")]
     precisions = ["float32"] if a.quick else a.precisions.split(",")
     repeats = 1 if a.quick else a.repeats
     version = subprocess.run(["interFoam", "-help"], env=env, capture_output=True, text=True, check=False).stdout
