@@ -19,9 +19,10 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-# the quick suite's grid validation cases (the outlet, the solitary 0.1, the bed variants and
-# the convergence study took 170 of its 238 s)
-GRID_VALIDATION_QUICK = "still_water,sloshing,solitary_0.3,dam_break_n2-1"
+# the quick suite's grid validation cases (the outlet, the solitaries, the bed variants and the
+# convergence study took most of its time: the solitary 0.3 33-45 s, the standing wave 11 s;
+# tests/test_rans.py checks the solitary at the coarse grid in CI)
+GRID_VALIDATION_QUICK = "still_water,standing_wave,sloshing,dam_break_n2-1"
 SPH_VALIDATION_QUICK = ("still_water,floating_box_500,dam_break_n2-1 [paper],dam_break_n2-1 [delta-SPH 0.1],"
                         "dam_break_n2-1 [wendland]")
 # name: (script, full-mode arguments, quick-mode arguments)

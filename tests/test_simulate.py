@@ -76,6 +76,28 @@ def test_checkpoint_schemes_give_the_same_gradient():
         checkpoint_scheme(state, 10, 150, spo)
 
 
+def test_step_residual_bytes_is_what_the_compiled_gradient_keeps_per_step():
+    """The residuals read from the vjp's shapes (nothing compiled) are the growth of XLA's
+    temporaries for the compiled gradient of the step loop from 4 to 8 steps (the
+    measurement they replaced; measured equal on this toy, 1.0006x SPH, 1.05x grid)."""
+    from toy import SpringChain
+
+    from plungerjax.simulate import _advance, step_residual_bytes
+
+    solver = SpringChain(toy_plan())
+    state = solver.init(P)
+
+    def temp(k):
+        def total(s):
+            return sum(jnp.sum(x) for x in jax.tree_util.tree_leaves(_advance(solver, s, P, k))
+                       if jnp.issubdtype(x.dtype, jnp.inexact))
+
+        return jax.jit(jax.grad(total)).lower(state).compile().memory_analysis().temp_size_in_bytes
+
+    xla = (temp(8) - temp(4)) / 4
+    assert xla > 0 and step_residual_bytes(solver, P) == pytest.approx(xla, rel=0.05)
+
+
 def test_checkpoint_interval_trades_saved_states_against_residuals():
     """The planned interval sits near sqrt(n S / (R + S)) and the compiled gradient's
     memory is within 1.5x of the plan's estimate (measured over intervals of 5 to 1000
