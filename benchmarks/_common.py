@@ -57,6 +57,16 @@ def host_reference(repeats: int = 9) -> dict:
     return {"matmul_GFLOP_per_s": 2.0 * n**3 / t_mm / 1e9, "axpy_GB_per_s": 3 * 4 * m / t_ax / 1e9}
 
 
+def comma_list(ap, flag: str, text: str, allowed) -> list[str]:
+    """The items of a comma-list option, in the order given, each one of `allowed`; else
+    argparse's error naming the flag, the unknown items and the known ones."""
+    items = [x for x in text.split(",") if x]
+    unknown = [x for x in items if x not in allowed]
+    if unknown or not items:
+        ap.error(f"{flag}: {text!r}: unknown {', '.join(unknown) or '(empty)'}; known: {', '.join(allowed)}")
+    return items
+
+
 def now() -> str:
     """The UTC time to the second, ISO 8601 (when a result was measured)."""
     return datetime.now(timezone.utc).isoformat(timespec="seconds")

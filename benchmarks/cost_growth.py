@@ -35,7 +35,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
 import numpy as np
-from _common import RESULTS, compile_and_time, earlier, now, save_figure, write
+from _common import RESULTS, comma_list, compile_and_time, earlier, now, save_figure, write
 from jax import lax
 
 import plungerjax as pj
@@ -70,13 +70,11 @@ def size_point(solver_name, factor, steps, repeats):
     def window(s, p):
         return lax.fori_loop(0, steps, lambda _, q: solver.step(q, p), s)
 
-    timing, _ = compile_and_time(window, state, params, repeats=repeats)
-    mem = timing["memory"]
+    timing, _ = compile_and_time(window, state, params, repeats=repeats)  # with XLA's memory
     n = plan.nx * plan.nz if solver_name == "rans" else solver.n_particles
     per_step = timing["median_s"] / steps
     return {"factor": factor, "size": n, "unit": "cells" if solver_name == "rans" else "particles",
-            "steps": steps, "dt": plan.dt, **timing, "s_per_step": per_step, "s_per_item_step": per_step / n,
-            "memory": mem}
+            "steps": steps, "dt": plan.dt, **timing, "s_per_step": per_step, "s_per_item_step": per_step / n}
 
 
 def gradient_point(n_out, repeats):
@@ -114,7 +112,7 @@ def batch_points(solver_name, batches, t_end, repeats):
         batch = member_params(base, {"start": starts[:B]}, jnp.float32)
         timing, _ = compile_and_time(batched, batch, repeats=repeats)
         mem = timing["memory"]
-        pts.append({"batch": B, **timing, "s_per_member": timing["median_s"] / B, "memory": mem,
+        pts.append({"batch": B, **timing, "s_per_member": timing["median_s"] / B,
                     "bytes_per_member": (mem["temp"] + mem["output"]) / B})
     return pts
 
@@ -171,9 +169,7 @@ def main():
     ap.add_argument("--fine", action="store_true", help="add the 0.71 x paper spacing point")
     ap.add_argument("--parts", default="size,gradient,batch", help="comma list of the parts to rerun")
     a = ap.parse_args()
-    parts = set(a.parts.split(","))
-    if not parts <= {"size", "gradient", "batch"}:
-        ap.error(f"--parts: {a.parts!r}, expected a comma list of size, gradient, batch")
+    parts = set(comma_list(ap, "--parts", a.parts, ("size", "gradient", "batch")))
     factors = [2.0, 20 / 14] if a.quick else [2.0, 20 / 14, 1.0] + ([20 / 28] if a.fine else [])
     steps = 10 if a.quick else 40
     outs = [4, 8] if a.quick else [5, 10, 20, 40]

@@ -31,7 +31,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import compile_and_time, earlier, memory_bytes, now, write  # noqa: E402
+from _common import comma_list, compile_and_time, earlier, memory_bytes, now, write  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
 from plungerjax.simulate import (  # noqa: E402
@@ -152,9 +152,8 @@ def main() -> None:
     ap.add_argument("--paper-ratio", type=float, default=0.0, metavar="T",
                     help="only: time the planned gradient against the forward run at the paper preset over T s")
     a = ap.parse_args()
-    solvers, schemes = a.solvers.split(","), tuple(a.schemes.split(","))
-    if not set(schemes) <= set(SCHEMES):
-        ap.error(f"--schemes: {a.schemes!r}, expected a comma list of {', '.join(SCHEMES)}")
+    solvers = comma_list(ap, "--solvers", a.solvers, PARAM)
+    schemes = tuple(comma_list(ap, "--schemes", a.schemes, SCHEMES))
     if a.paper_ratio:  # its own file: the coarse study is not rerun
         entries = {s: paper_ratio(s, a.paper_ratio, 1) for s in solvers}
         write("gradient_cost_paper", {"case": CASE, "paper_ratio": {**_earlier("gradient_cost_paper", "paper_ratio"),

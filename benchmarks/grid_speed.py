@@ -23,7 +23,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import compile_and_time, host_reference, median_call, write  # noqa: E402
+from _common import comma_list, compile_and_time, host_reference, median_call, write  # noqa: E402
 from jax import lax  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
@@ -109,7 +109,7 @@ def main():
     ap.add_argument("--no-split", action="store_true", help="skip the parts of the step jitted alone (7 compiles)")
     a = ap.parse_args()
     out = {"case": "L10H10P3", "resolution": a.resolution, "host_reference_start": host_reference(), "precisions": {}}
-    for p in a.precisions.split(","):
+    for p in comma_list(ap, "--precisions", a.precisions, ("float32", "float64")):
         out["precisions"][p] = one_precision(p, a.window, a.repeats, a.resolution, not a.no_split)
         print(p, out["precisions"][p], flush=True)
     if {"float32", "float64"} <= set(out["precisions"]):

@@ -20,7 +20,7 @@ import argparse
 
 import jax
 import numpy as np
-from _common import compile_and_time, write
+from _common import comma_list, compile_and_time, write
 
 import plungerjax as pj
 from plungerjax.simulate import rollout
@@ -52,10 +52,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--variants", default=",".join(VARIANTS), help="comma list (the reference always runs, first)")
     args = ap.parse_args()
-    keys = ["reference"] + [k for k in args.variants.split(",") if k != "reference"]
-    unknown = [k for k in keys if k not in VARIANTS]
-    if unknown:
-        ap.error(f"--variants: unknown {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
+    keys = ["reference"] + [k for k in comma_list(ap, "--variants", args.variants, VARIANTS) if k != "reference"]
     jax.config.update("jax_enable_x64", True)
     scene = pj.from_name("L10H10P3")
     rows, ref = {}, None

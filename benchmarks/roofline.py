@@ -34,7 +34,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
-from _common import RESULTS, compile_and_time, save_figure, write
+from _common import RESULTS, comma_list, compile_and_time, save_figure, write
 
 import plungerjax as pj
 from plungerjax.rans import freesurface as fs
@@ -167,7 +167,7 @@ def main():
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     out = {"resolution": res, "cores": cores, "machine_peaks": {}, "kernels": {"sph_pair_loop": {},
                                                                                "cg_iteration": {}}}
-    for prec in a.precisions.split(","):
+    for prec in comma_list(ap, "--precisions", a.precisions, ("float32", "float64")):
         dtype = jnp.dtype(prec)
         peaks = {"triad": triad_bandwidth(dtype, n_triad, a.repeats), "matmul": matmul_flops(dtype, n_mm, a.repeats),
                  "triad_in_cache": triad_bandwidth(dtype, N_CACHE_TRIAD, max(a.repeats, 21))}

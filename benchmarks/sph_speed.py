@@ -30,7 +30,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp
-from _common import compile_and_time, median_call, write
+from _common import comma_list, compile_and_time, median_call, write
 from jax import lax
 
 import plungerjax as pj
@@ -133,7 +133,10 @@ def main():
     ap.add_argument("--resolution", default="paper", help="Case II's preset (the quick suite: coarse)")
     ap.add_argument("--precisions", default="float32,float64", help="comma list (the ratio needs both; float32 first)")
     a = ap.parse_args()
-    out = {p: one_precision(p, a.window, a.repeats, a.resolution) for p in a.precisions.split(",")}
+    precisions = comma_list(ap, "--precisions", a.precisions, ("float32", "float64"))
+    if "float32" not in precisions:  # the per-CPU-second ratios are float32's
+        ap.error(f"--precisions: {a.precisions!r}: float32 is needed (the ratios against the peers are its)")
+    out = {p: one_precision(p, a.window, a.repeats, a.resolution) for p in precisions}
     out["resolution"] = a.resolution
     out["dam_break_like_pysph"] = ours_db = dam_break_like_pysph(a.window, a.repeats)
     if a.pysph:
