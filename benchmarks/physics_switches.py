@@ -68,7 +68,7 @@ def main() -> None:
                       "box_z_rms_m": float(np.sqrt(np.mean((z - ref[2]) ** 2)))}
         r = rows[name]
         print(f"{name}: {timing['median_s']:.1f} s (x {r['time_over_reference']:.2f}), gauges "
-              f"{100 * r['gauge_rms_over_max']:.2f}% RMS, box {1e3 * r['box_z_rms_m']:.3f} mm RMS", flush=True)
+              f"{100 * r['gauge_rms_over_max']:.3g}% RMS, box {1e3 * r['box_z_rms_m']:.3g} mm RMS", flush=True)
     write("physics_switches", {"case": "L10H10P3", "solver": "rans", "resolution": args.resolution,
                                "t_end": args.t_end, "variants": rows})
 
