@@ -276,21 +276,42 @@ def column_front(heights, dx, dz) -> float:
     return float((np.flatnonzero(np.asarray(heights) >= 0.5 * dz).max() + 1) * dx)
 
 
+def front_at_thickness(heights, dx, thickness) -> float:
+    """A dam break's front [m from the end wall] where the water last thins to `thickness`
+    [m], the column heights (water per column, from the wall) linearly interpolated
+    between cell centres. Unlike `column_front`, whose half-a-cell threshold thins as the
+    grid is refined (and so reads ever more of a free-slip front's thin tongue), this is
+    one physical reading at every spacing, so fronts on different grids converge to one
+    answer. 0 where no column is that deep; the tank's length once the last one is."""
+    h = np.asarray(heights, float)
+    deep = np.flatnonzero(h >= thickness)
+    if deep.size == 0:
+        return 0.0
+    i = int(deep.max())
+    if i == h.size - 1:
+        return float(h.size * dx)
+    return float((i + 0.5 + (h[i] - thickness) / (h[i] - h[i + 1])) * dx)
+
+
+def dam_break_history(n2, resolution="coarse", a=0.1, precision="float64", **switches):
+    """Grid solver on the dam break to T = 3.4: (times [s], column water heights [m]
+    (outputs, nx), the last volume fraction field, water volume per output, plan)."""
+    t_end = 3.4 / np.sqrt(n2) / np.sqrt(G / a)
+    solver, plan, params = setup(dam_break_scene(n2, a), t_end, resolution, precision, chunk_outputs=100, **switches)
+    plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
+    _, obs, snaps = run(solver, params, plan, progress=False)
+    times = np.array(sorted(snaps)) * plan.output_dt
+    F = np.stack([np.asarray(snaps[k]["F"]) for k in sorted(snaps)])
+    return times, F.sum(2) * plan.dz, F[-1], np.asarray(obs.water_volume), plan
+
+
 def dam_break(n2, data_dir, resolution="coarse", a=0.1, precision="float64", **switches) -> dict:
     """Grid solver on Martin & Moyce (1952) (`score_dam_break`); also the share of water
     connected to the main body and the volume change."""
-    n = np.sqrt(n2)
-    t_end = 3.4 / n / np.sqrt(G / a)
-    solver, plan, params = setup(dam_break_scene(n2, a), t_end, resolution, precision, chunk_outputs=100, **switches)
-    plan = plan.replace(snapshot_outputs=tuple(range(plan.n_outputs + 1)))
-    state, obs, snaps = run(solver, params, plan, progress=False)
-    times = np.array(sorted(snaps)) * plan.output_dt
-    F = np.stack([np.asarray(snaps[k]["F"]) for k in sorted(snaps)])
-    H = F.sum(2) * plan.dz
+    times, H, F_last, vol, plan = dam_break_history(n2, resolution, a, precision, **switches)
     front = np.array([column_front(h, plan.dx, plan.dz) for h in H])
-    vol = np.asarray(obs.water_volume)
     return {**score_dam_break(times, front, H[:, 0], n2, data_dir, a),
-            "connected_fraction": connected_volume_fraction(F[-1]), "volume_change": float(vol[-1] / vol[0] - 1)}
+            "connected_fraction": connected_volume_fraction(F_last), "volume_change": float(vol[-1] / vol[0] - 1)}
 
 
 def solitary_scene(eps, flume, gauges, depth=0.1, crest=0.7) -> Scene:

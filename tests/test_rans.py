@@ -45,6 +45,23 @@ def test_dam_break_against_martin_moyce(shared_data, n2):
     assert abs(r["volume_change"]) < 1e-6
 
 
+def test_front_at_thickness_is_one_reading_on_every_grid():
+    """A wedge tongue h = c (X - x): the front at thickness d is X - d / c on a coarse and
+    a 4x finer grid alike (linear interpolation is exact on it), where the half-a-cell
+    reading moves with the cells; and the end cases (no water, the far wall reached)."""
+    X, c, d, length = 0.37, 0.1, 0.005, 0.6  # a tongue 5 mm deep 5 cm behind its tip
+    fronts, column = [], []
+    for n in (43, 172):
+        dx = length / n
+        h = np.maximum(c * (X - (np.arange(n) + 0.5) * dx), 0.0)
+        fronts.append(v.front_at_thickness(h, dx, d))
+        column.append(v.column_front(h, dx, 0.8 * dx))
+    np.testing.assert_allclose(fronts, X - d / c, rtol=1e-12)
+    assert column[1] - column[0] > 0.02  # the cell-tied reading runs out along the thinning tongue
+    assert v.front_at_thickness(np.zeros(10), 0.01, d) == 0.0
+    assert v.front_at_thickness(np.full(10, 0.02), 0.01, d) == pytest.approx(0.1)
+
+
 @pytest.mark.slow  # 35-40 s (two dam breaks), an option beyond the paper's free slip; CI keeps the law-of-the-wall test
 def test_bed_friction_slows_the_dam_break_front_toward_martin_moyce(shared_data):
     """Square column at Martin & Moyce's scale (a = 2.25 in), coarse: free slip, the front
