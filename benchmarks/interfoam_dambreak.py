@@ -5,12 +5,22 @@ The case is ours: Martin & Moyce's (1952) square column (n^2 = 1, a = 0.1 m) at 
 wall of a 0.6 m tank, free-slip walls, no surface tension, laminar, to T = 3.4
 (`validation.dam_break`). interFoam gets the very cells of our plan at each spacing (the
 same nx x nz, dx, dz, so a cell-step is the same cell-step), an open top (`atmosphere`),
-water and air of their real densities (interFoam is two-phase; ours is one fluid with
-p = 0 in the air), MULES VOF, PIMPLE with 3 pressure correctors and a GAMG pressure
-solver, and its usual adaptive step at Courant 0.5 (ours: fixed dt planned for a CFL
-guard of 0.5). Both fronts are read the same way from the column water heights (the
-last column holding half a cell of water) and scored by `validation.score_dam_break`
-(RMS relative error over 0.84 <= T <= 3.33 with the best gate-release shift).
+MULES VOF, PIMPLE with 3 pressure correctors and a GAMG pressure solver, and its usual
+adaptive step at Courant 0.5 (ours: fixed dt planned for a CFL guard of 0.5). interFoam is
+two-phase: it runs with the air's real density (1 kg/m^3) and, as a second run, with the
+air's inertia removed (1e-3 kg/m^3), which is the one-fluid model ours solves (p = 0 in the
+air).
+
+Accuracy, two ways:
+- against Martin & Moyce: both fronts read as `validation.dam_break` reads ours (the last
+  column holding half a cell of water) and scored by `validation.score_dam_break` (RMS
+  relative error over 0.84 <= T <= 3.33 with the best gate-release shift); also with the
+  front read at a fixed water depth (`validation.front_at_thickness`, 2.5, 5 and 10 mm);
+- against the converged solution of the equations both codes solve (free slip, no air
+  inertia): our grid and interFoam without air at half the paper's spacing (240 x 128
+  cells; they agree to 0.4-0.8%), each run's front at the same fixed depths against each
+  reference, RMS relative over 0.84 <= T <= 3.0 (before the thinnest reading reaches the
+  far wall). This measures discretisation error; the first measures that plus the model's.
 
 Cost: ours is the jitted rollout without snapshots (compile apart, median of repeats;
 XLA's CPU threads on every core); interFoam's is a run that writes only its last field
@@ -24,7 +34,7 @@ interFoam comes from Debian's `openfoam` package (`apt-get install openfoam`, v1
 here); without it the script says so and writes nothing.
 
     python benchmarks/interfoam_dambreak.py [--factors 2.83,2,1.41,1] [--precisions float64,float32]
-        [--repeats 3] [--parallel 2] [--quick]   -> results/interfoam_dambreak.json, .png
+        [--repeats 3] [--parallel 2] [--reference 0.5] [--quick]   -> results/interfoam_dambreak.json, .png
 """
 
 from __future__ import annotations
@@ -55,7 +65,13 @@ from plungerjax.simulate import rollout
 A = 0.1  # [m] the column's width and height (n^2 = 1)
 T_END = 3.4 / np.sqrt(G / A)
 NU_AIR, RHO_AIR, RHO_WATER = 1.48e-5, 1.0, 1000.0
+AIRLESS = 1e-3  # [kg/m^3] interFoam's air with its inertia removed: the one-fluid model
+AIRLESS_KEY = f"interFoam 1 rank, air {AIRLESS:g} kg/m^3"
 MAX_CO = 0.5
+THICKNESSES = (0.0025, 0.005, 0.01)  # [m] fixed-depth front readings: 0.025, 0.05, 0.1 a
+CONVERGED_WINDOW = (0.84, 3.0)  # T; at 2.5 mm the front reaches the far wall (Z = 6) near T = 3.3
+REFERENCE_DT_SCALE = 0.8  # ours at half the paper's spacing: the planned dt trips the CFL guard at
+#                           t = 0.33 s (0.53 > 0.5, the splash at the far wall)
 HEADER = "FoamFile {{ version 2.0; format ascii; class {cls}; object {obj}; }}\n"
 
 
@@ -81,7 +97,8 @@ def _dict(path: Path, cls: str, body: str) -> None:
     path.write_text(HEADER.format(cls=cls, obj=path.name) + body)
 
 
-def write_case(root: Path, plan, end_time: float, write_interval: float, ranks: int = 1) -> None:
+def write_case(root: Path, plan, end_time: float, write_interval: float, ranks: int = 1,
+               rho_air: float = RHO_AIR) -> None:
     """An interFoam case on the plan's cells: blockMesh, setFields, fields, schemes."""
     L, H, t = plan.length, plan.height, plan.dx  # one cell thick (empty front and back)
     _dict(root / "system/blockMeshDict", "dictionary", f"""convertToMeters 1;
@@ -128,7 +145,7 @@ method simple; coeffs {{ n ({ranks} 1 1); delta 0.001; }}
     _dict(root / "constant/g", "uniformDimensionedVectorField", f"dimensions [0 1 -2 0 0 0 0];\nvalue (0 {-G} 0);\n")
     _dict(root / "constant/transportProperties", "dictionary", f"""phases (water air);
 water {{ transportModel Newtonian; nu {NU_WATER}; rho {RHO_WATER}; }}
-air {{ transportModel Newtonian; nu {NU_AIR}; rho {RHO_AIR}; }}
+air {{ transportModel Newtonian; nu {NU_AIR}; rho {rho_air}; }}
 sigma 0;
 """)
     _dict(root / "constant/turbulenceProperties", "dictionary", "simulationType laminar;\n")
@@ -173,13 +190,6 @@ def read_alpha(path: Path, n_cells: int) -> np.ndarray:
     return values
 
 
-def front_and_wall_height(alpha, plan):
-    """As validation.dam_break reads ours: column water heights, the front at the last
-    column holding half a cell of water, the height at the end wall."""
-    H = alpha.reshape(plan.nz, plan.nx).sum(0) * plan.dz  # blockMesh orders cells x fastest
-    return v.column_front(H, plan.dx, plan.dz), H[0]
-
-
 def openfoam_version(help_text: str) -> str:
     """'OpenFOAM v1912' from interFoam's banner ('Using: OpenFOAM-<ver> (1912) ...')."""
     m = re.search(r"OpenFOAM-?(\S*) \((\d+)\)", help_text)
@@ -190,21 +200,47 @@ def steps_of(log: str) -> int:
     return sum(1 for line in log.splitlines() if line.startswith("Time = "))
 
 
-def interfoam_accuracy(env, plan) -> dict:
-    """One run writing every output interval: the score against Martin & Moyce."""
+def interfoam_accuracy(env, plan, rho_air: float = RHO_AIR) -> dict:
+    """One run writing every output interval: the score against Martin & Moyce, and the
+    history (times, column heights, dx) for the converged comparison."""
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
-        write_case(root, plan, T_END, plan.output_dt)
+        write_case(root, plan, T_END, plan.output_dt, rho_air=rho_air)
         foam(env, root, "blockMesh")
         foam(env, root, "setFields")
         _, _, log = foam(env, root, "interFoam")
         times = sorted((p for p in root.iterdir() if _is_time(p.name)), key=lambda p: float(p.name))
         n = plan.nx * plan.nz
-        fronts = [front_and_wall_height(read_alpha(p / "alpha.water", n), plan) for p in times]
-        t = np.array([float(p.name) for p in times])
-        vol = [read_alpha(p / "alpha.water", n).sum() * plan.dx * plan.dz for p in (times[0], times[-1])]
-    score = v.score_dam_break(t, [f for f, _ in fronts], [h for _, h in fronts], 1, SHARED_DATA, A)
-    return {**score, "steps": steps_of(log), "volume_change": float(vol[1] / vol[0] - 1)}
+        alpha = np.stack([read_alpha(p / "alpha.water", n) for p in times])
+    H = alpha.reshape(len(times), plan.nz, plan.nx).sum(1) * plan.dz  # blockMesh orders cells x fastest
+    t = np.array([float(p.name) for p in times])
+    vol = alpha[[0, -1]].sum(1) * plan.dx * plan.dz
+    return {**accuracy(t, H, plan), "steps": steps_of(log), "volume_change": float(vol[1] / vol[0] - 1)}
+
+
+def accuracy(t, H, plan) -> dict:
+    """Martin & Moyce scores of one run (half-a-cell reading, then each fixed depth) and
+    its history for `converged_errors`."""
+    score = v.score_dam_break(t, [v.column_front(h, plan.dx, plan.dz) for h in H], H[:, 0], 1, SHARED_DATA, A)
+    at_depth = {label(d): v.score_dam_break(t, [v.front_at_thickness(h, plan.dx, d) for h in H], H[:, 0], 1,
+                                            SHARED_DATA, A)["front_rms"] for d in THICKNESSES}
+    return {**score, "front_rms_at_depth": at_depth, "history": (t, H, plan.dx)}
+
+
+def label(depth: float) -> str:
+    return f"{depth * 1e3:g} mm"
+
+
+def converged_errors(history, references: dict) -> dict:
+    """{reference: {depth: RMS relative front difference over CONVERGED_WINDOW}}."""
+    T = np.linspace(*CONVERGED_WINDOW, 109)
+
+    def fronts(hist, depth):
+        t, H, dx = hist
+        return np.interp(T, t * np.sqrt(G / A), [v.front_at_thickness(h, dx, depth) for h in H])
+
+    return {name: {label(d): float(np.sqrt(np.mean((fronts(history, d) / fronts(ref, d) - 1) ** 2)))
+                   for d in THICKNESSES} for name, ref in references.items()}
 
 
 def _is_time(name: str) -> bool:
@@ -215,12 +251,12 @@ def _is_time(name: str) -> bool:
     return True
 
 
-def interfoam_cost(env, plan, repeats: int, ranks: int) -> dict:
+def interfoam_cost(env, plan, repeats: int, ranks: int, rho_air: float = RHO_AIR) -> dict:
     """Median wall and CPU seconds of runs that write only the last field, less the
     start-up (a one-step run's wall, reported apart)."""
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
-        write_case(root, plan, T_END, T_END, ranks)
+        write_case(root, plan, T_END, T_END, ranks, rho_air)
         foam(env, root, "blockMesh")
         foam(env, root, "setFields")
         if ranks > 1:
@@ -229,7 +265,7 @@ def interfoam_cost(env, plan, repeats: int, ranks: int) -> dict:
         for _ in range(repeats):
             wall, cpu, log = foam(env, root, "interFoam", ranks=ranks)
             runs.append((wall, cpu))
-        write_case(root, plan, 1e-4, 1e-4, ranks)  # one step of deltaT: the start-up
+        write_case(root, plan, 1e-4, 1e-4, ranks, rho_air)  # one step of deltaT: the start-up
         startup, startup_cpu, _ = foam(env, root, "interFoam", ranks=ranks)
     wall = statistics.median(w for w, _ in runs) - startup
     cpu = statistics.median(c for _, c in runs) - startup_cpu
@@ -239,15 +275,46 @@ def interfoam_cost(env, plan, repeats: int, ranks: int) -> dict:
 
 # -- ours --------------------------------------------------------------------------------
 def ours(f, precision, repeats) -> dict:
-    """Our grid on the dam break at spacing factor f: the score (a run with snapshots,
-    `validation.dam_break`) and the cost of the jitted rollout without them (compile
-    apart; median wall and process CPU seconds of `repeats` calls)."""
+    """Our grid on the dam break at spacing factor f: the scores (a run with snapshots,
+    `validation.dam_break_history`) and the cost of the jitted rollout without them
+    (compile apart; median wall and process CPU seconds of `repeats` calls)."""
     solver, plan, params = v.setup(v.dam_break_scene(1, A), T_END, spacing(f), precision)
     fn = jax.jit(lambda p: rollout(solver, p, plan, checkpoint=False)[1].water_volume)
     timing, _ = compile_and_time(fn, params, repeats=repeats)
-    score = v.dam_break(1, SHARED_DATA, spacing(f), A, precision)
     return {"plan": plan, "wall_s": timing["median_s"], "cpu_s": timing["cpu_median_s"], "runs_s": timing["runs_s"],
-            "compile_s": timing["compile_s"], "steps": plan.n_steps, **score}
+            "compile_s": timing["compile_s"], "steps": plan.n_steps, **ours_accuracy(f, precision)}
+
+
+def ours_accuracy(f, precision, **switches) -> dict:
+    t, H, _, vol, plan = v.dam_break_history(1, spacing(f), A, precision, **switches)
+    return {**accuracy(t, H, plan), "volume_change": float(vol[-1] / vol[0] - 1)}
+
+
+def converged_references(env, f) -> dict:
+    """The converged answers at spacing factor f, scored like the rows: ours (float64),
+    interFoam without air's inertia (the same one-fluid model) and interFoam with air (its
+    own two-phase model); their histories are the references of `converged_errors`."""
+    plan = v.setup(v.dam_break_scene(1, A), T_END, spacing(f))[1]
+    runs = {"ours float64": {**ours_accuracy(f, "float64", dt_scale=REFERENCE_DT_SCALE),
+                             "dt_scale": REFERENCE_DT_SCALE},
+            AIRLESS_KEY: interfoam_accuracy(env, plan, AIRLESS),
+            "interFoam 1 rank": interfoam_accuracy(env, plan, RHO_AIR)}
+    histories = {REFERENCE_OF[k]: r.pop("history") for k, r in runs.items()}
+    mutual = converged_errors(histories["ours"], {"interFoam without air": histories["interFoam without air"]})
+    return {"factor": f, "nx": plan.nx, "nz": plan.nz, "histories": histories, "runs": runs,
+            "ours_vs_interfoam_without_air": mutual["interFoam without air"]}
+
+
+# the reference each run is held to in the chart and the README: the converged solution of the
+# model it solves, from the other code where both solve it (ours and interFoam without air)
+REFERENCE_OF = {"ours float64": "ours", AIRLESS_KEY: "interFoam without air", "interFoam 1 rank": "interFoam"}
+OWN_MODEL = {"ours": "interFoam without air", "interFoam without air": "ours", "interFoam": "interFoam"}
+
+
+def own_model_reference(key: str) -> str:
+    """The reference `key`'s run is held to (OWN_MODEL of its model)."""
+    model = "ours" if key.startswith("ours") else "interFoam without air" if key == AIRLESS_KEY else "interFoam"
+    return OWN_MODEL[model]
 
 
 def rates(r, cells, t_end) -> dict:
@@ -256,25 +323,36 @@ def rates(r, cells, t_end) -> dict:
             "wall_per_sim_s": r["wall_s"] / t_end, "cpu_per_sim_s": r["cpu_s"] / t_end}
 
 
+CHART_DEPTH = label(0.005)
+
+
 def chart(out, path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
-    for ax, per in zip(axes, ("wall", "cpu"), strict=True):
+    panels = [("wall", "front_rms", "front RMS relative error vs Martin & Moyce (n^2 = 1)"),
+              ("cpu", "front_rms", "front RMS relative error vs Martin & Moyce (n^2 = 1)")]
+    if out.get("reference"):
+        xlabel = (f"front ({CHART_DEPTH} deep) vs the converged solution of its model at "
+                  f"x{out['reference']['factor']:g}\n(ours and interFoam without air: the other code's)")
+        panels.append(("wall", "converged", xlabel))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4.4))
+    for ax, (per, what, xlabel) in zip(axes, panels, strict=True):
         lines = {}
         for row in out["rows"]:
             for key, r in row["runs"].items():
-                lines.setdefault(key, []).append((r["front_rms"], r[f"{per}_per_sim_s"], row["factor"]))
+                err = r["front_rms"] if what == "front_rms" else converged_error(key, r)
+                if err is not None:
+                    lines.setdefault(key, []).append((err, r[f"{per}_per_sim_s"], row["factor"]))
         for key, pts in lines.items():
             pts.sort(key=lambda p: -p[2])
             ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-" if "ours" in key else "s--", ms=4, label=key)
             for e, c, f in pts:
                 if f == 1.0:
                     ax.loglog(e, c, "*", ms=12, color="k")
-        ax.set_xlabel("front RMS relative error vs Martin & Moyce (n^2 = 1)")
+        ax.set_xlabel(xlabel, fontsize=8)
         ax.set_ylabel(f"{'wall' if per == 'wall' else 'CPU'} s per simulated s")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
@@ -284,13 +362,20 @@ def chart(out, path) -> None:
     save_figure(fig, path)
 
 
+def converged_error(key: str, run: dict) -> float | None:
+    """A run's front error (CHART_DEPTH) against the converged solution of its own model."""
+    return run.get("vs_converged", {}).get(own_model_reference(key), {}).get(CHART_DEPTH)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--factors", default="2.83,2,1.41,1", help="multiples of the paper's grid spacing")
     ap.add_argument("--precisions", default="float64,float32", help="ours")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--parallel", type=int, default=2, help="MPI ranks of the parallel interFoam run (1: none)")
-    ap.add_argument("--quick", action="store_true", help="the coarsest spacing, float32, one repeat")
+    ap.add_argument("--reference", type=float, default=0.5,
+                    help="spacing factor of the converged reference runs (0: none; ~3 min at 0.5)")
+    ap.add_argument("--quick", action="store_true", help="the coarsest spacing, float32, one repeat, no reference")
     a = ap.parse_args()
     env = openfoam_env()
     if env is None:
@@ -300,6 +385,13 @@ def main() -> None:
     precisions = ["float32"] if a.quick else a.precisions.split(",")
     repeats = 1 if a.quick else a.repeats
     version = subprocess.run(["interFoam", "-help"], env=env, capture_output=True, text=True, check=False).stdout
+    reference, histories = None, {}
+    if a.reference > 0 and not a.quick:
+        reference = converged_references(env, a.reference)
+        histories = reference.pop("histories")
+        print(f"x{a.reference:g} references: ours and interFoam without air differ by "
+              + ", ".join(f"{100 * e:.2f}% at {k}" for k, e in reference["ours_vs_interfoam_without_air"].items()),
+              flush=True)
     rows = []
     for f in factors:
         row = {"factor": f, "runs": {}}
@@ -308,24 +400,28 @@ def main() -> None:
             plan = r.pop("plan")
             row.update(nx=plan.nx, nz=plan.nz, dx=plan.dx, dz=plan.dz, cells=plan.nx * plan.nz)
             row["runs"][f"ours {prec}"] = {**r, "dt": plan.dt, **rates(r, row["cells"], T_END)}
-            print(f"x{f:g} ours {prec}: {r['wall_s']:.2f} s, front RMS {r['front_rms']:.4f}", flush=True)
-        acc = interfoam_accuracy(env, plan)
-        for ranks in sorted({1, a.parallel}):
-            c = interfoam_cost(env, plan, repeats, ranks)
-            key = f"interFoam {ranks} rank{'s' if ranks > 1 else ''}"
-            row["runs"][key] = {**acc, **c, "steps_accuracy_run": acc["steps"], **rates(c, row["cells"], T_END)}
-            print(f"x{f:g} {key}: {c['wall_s']:.2f} s ({c['steps']} steps), front RMS {acc['front_rms']:.4f}",
-                  flush=True)
+        for rho_air, ranks_list in ((RHO_AIR, sorted({1, a.parallel})), (AIRLESS, [1])):
+            acc = interfoam_accuracy(env, plan, rho_air)
+            for ranks in ranks_list:
+                c = interfoam_cost(env, plan, repeats, ranks, rho_air)
+                key = AIRLESS_KEY if rho_air == AIRLESS else f"interFoam {ranks} rank{'s' if ranks > 1 else ''}"
+                row["runs"][key] = {**acc, **c, "steps_accuracy_run": acc["steps"], **rates(c, row["cells"], T_END)}
         base = row["runs"]["interFoam 1 rank"]
         for key, r in row["runs"].items():
+            hist = r.pop("history")
+            if histories:
+                r["vs_converged"] = converged_errors(hist, histories)
             r["ratio_cell_steps_per_wall_s"] = r["cell_steps_per_wall_s"] / base["cell_steps_per_wall_s"]
             r["ratio_cell_steps_per_cpu_s"] = r["cell_steps_per_cpu_s"] / base["cell_steps_per_cpu_s"]
             r["ratio_wall_per_sim_s"] = r["wall_per_sim_s"] / base["wall_per_sim_s"]
+            conv = converged_error(key, r)
+            print(f"x{f:g} {key}: {r['wall_s']:.2f} s ({r['steps']} steps), Martin & Moyce {r['front_rms']:.4f}"
+                  + (f", converged ({CHART_DEPTH}) {conv:.4f}" if conv is not None else ""), flush=True)
         rows.append(row)
         out = {"case": "dam break n^2 = 1, a = 0.1 m, 0.6 m tank, free slip, laminar", "t_end": T_END,
-               "interfoam": openfoam_version(version),
-               "interfoam_max_courant": MAX_CO, "cpu_count": os.cpu_count(), "rows": rows,
-               "ratios": "ours / interFoam 1 rank, same run; > 1 in cell_steps_per_*: ours faster"}
+               "interfoam": openfoam_version(version), "interfoam_max_courant": MAX_CO, "cpu_count": os.cpu_count(),
+               "depths_m": list(THICKNESSES), "converged_window_T": list(CONVERGED_WINDOW), "reference": reference,
+               "rows": rows, "ratios": "ours / interFoam 1 rank, same run; > 1 in cell_steps_per_*: ours faster"}
         write("interfoam_dambreak", out)  # after every spacing: a killed run keeps what it finished
     chart(out, RESULTS / "interfoam_dambreak.png")
 
