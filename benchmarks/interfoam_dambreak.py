@@ -364,7 +364,7 @@ def chart(out, path) -> None:
 
 def converged_error(key: str, run: dict) -> float | None:
     """A run's front error (CHART_DEPTH) against the converged solution of its own model."""
-    return run.get("vs_converged", {}).get(own_model_reference(key), {}).get(CHART_DEPTH)
+    return run.get("vs_converged", {}).get(run.get("held_to"), {}).get(CHART_DEPTH)
 
 
 def main() -> None:
@@ -411,6 +411,7 @@ def main() -> None:
             hist = r.pop("history")
             if histories:
                 r["vs_converged"] = converged_errors(hist, histories)
+                r["held_to"] = own_model_reference(key)
             r["ratio_cell_steps_per_wall_s"] = r["cell_steps_per_wall_s"] / base["cell_steps_per_wall_s"]
             r["ratio_cell_steps_per_cpu_s"] = r["cell_steps_per_cpu_s"] / base["cell_steps_per_cpu_s"]
             r["ratio_wall_per_sim_s"] = r["wall_per_sim_s"] / base["wall_per_sim_s"]
