@@ -16,11 +16,13 @@ Accuracy, two ways:
   column holding half a cell of water) and scored by `validation.score_dam_break` (RMS
   relative error over 0.84 <= T <= 3.33 with the best gate-release shift); also with the
   front read at a fixed water depth (`validation.front_at_thickness`, 2.5, 5 and 10 mm);
-- against the converged solution of the equations both codes solve (free slip, no air
-  inertia): our grid and interFoam without air at half the paper's spacing (240 x 128
-  cells; they agree to 0.4-0.8%), each run's front at the same fixed depths against each
-  reference, RMS relative over 0.84 <= T <= 3.0 (before the thinnest reading reaches the
-  far wall). This measures discretisation error; the first measures that plus the model's.
+- against the converged solution of its own model: each code at half the paper's spacing
+  (240 x 128 cells), ours, interFoam without air and with it; each run's front at the same
+  fixed depths against its own code's reference on its own model (and, in the JSON, every
+  reference), RMS relative over 0.84 <= T <= 3.0 (before the thinnest reading reaches the
+  far wall). Ours and interFoam without air solve one model: their references agree to
+  0.4-0.8%, the check that the converged answer is one. This measures discretisation
+  error; the first measures that plus the model's.
 
 Cost: ours is the jitted rollout without snapshots (compile apart, median of repeats;
 XLA's CPU threads on every core); interFoam's is a run that writes only its last field
@@ -34,7 +36,7 @@ interFoam comes from Debian's `openfoam` package (`apt-get install openfoam`, v1
 here); without it the script says so and writes nothing.
 
     python benchmarks/interfoam_dambreak.py [--factors 2.83,2,1.41,1] [--precisions float64,float32]
-        [--repeats 3] [--parallel 2] [--reference 0.5] [--quick]   -> results/interfoam_dambreak.json, .png
+        [--repeats 3] [--parallel 2] [--reference 0.5] [--momentum-scheme linearUpwind|upwind] [--quick]   -> results/interfoam_dambreak.json, .png
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ import statistics
 import subprocess
 import tempfile
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import jax
@@ -68,11 +71,21 @@ NU_AIR, RHO_AIR, RHO_WATER = 1.48e-5, 1.0, 1000.0
 AIRLESS = 1e-3  # [kg/m^3] interFoam's air with its inertia removed: the one-fluid model
 AIRLESS_KEY = f"interFoam 1 rank, air {AIRLESS:g} kg/m^3"
 MAX_CO = 0.5
+MOMENTUM = {"linearUpwind": "Gauss linearUpwind grad(U)", "upwind": "Gauss upwind"}  # interFoam's div(rhoPhi,U)
 THICKNESSES = (0.0025, 0.005, 0.01)  # [m] fixed-depth front readings: 0.025, 0.05, 0.1 a
 CONVERGED_WINDOW = (0.84, 3.0)  # T; at 2.5 mm the front reaches the far wall (Z = 6) near T = 3.3
 REFERENCE_DT_SCALE = 0.8  # ours at half the paper's spacing: the planned dt trips the CFL guard at
 #                           t = 0.33 s (0.53 > 0.5, the splash at the far wall)
 HEADER = "FoamFile {{ version 2.0; format ascii; class {cls}; object {obj}; }}\n"
+
+
+@dataclass(frozen=True)
+class FoamCase:
+    """What varies between our interFoam runs: the air's density and the momentum scheme
+    (upwind: first order, to show what numerical dissipation does to the score)."""
+
+    rho_air: float = RHO_AIR
+    momentum: str = "linearUpwind"
 
 
 def spacing(f):
@@ -98,7 +111,7 @@ def _dict(path: Path, cls: str, body: str) -> None:
 
 
 def write_case(root: Path, plan, end_time: float, write_interval: float, ranks: int = 1,
-               rho_air: float = RHO_AIR) -> None:
+               case: FoamCase = FoamCase()) -> None:
     """An interFoam case on the plan's cells: blockMesh, setFields, fields, schemes."""
     L, H, t = plan.length, plan.height, plan.dx  # one cell thick (empty front and back)
     _dict(root / "system/blockMeshDict", "dictionary", f"""convertToMeters 1;
@@ -122,12 +135,12 @@ adjustTimeStep yes; maxCo {MAX_CO}; maxAlphaCo {MAX_CO}; maxDeltaT 1;
 """)
     _dict(root / "system/fvSchemes", "dictionary", """ddtSchemes { default Euler; }
 gradSchemes { default Gauss linear; }
-divSchemes { div(rhoPhi,U) Gauss linearUpwind grad(U); div(phi,alpha) Gauss vanLeer;
+divSchemes { div(rhoPhi,U) MOMENTUM; div(phi,alpha) Gauss vanLeer;
   div(phirb,alpha) Gauss linear; div(((rho*nuEff)*dev2(T(grad(U))))) Gauss linear; }
 laplacianSchemes { default Gauss linear corrected; }
 interpolationSchemes { default linear; }
 snGradSchemes { default corrected; }
-""")
+""".replace("MOMENTUM", MOMENTUM[case.momentum]))
     _dict(root / "system/fvSolution", "dictionary", """solvers {
   "alpha.water.*" { nAlphaCorr 2; nAlphaSubCycles 1; cAlpha 1; MULESCorr yes; nLimiterIter 3;
                     solver smoothSolver; smoother symGaussSeidel; tolerance 1e-8; relTol 0; }
@@ -145,7 +158,7 @@ method simple; coeffs {{ n ({ranks} 1 1); delta 0.001; }}
     _dict(root / "constant/g", "uniformDimensionedVectorField", f"dimensions [0 1 -2 0 0 0 0];\nvalue (0 {-G} 0);\n")
     _dict(root / "constant/transportProperties", "dictionary", f"""phases (water air);
 water {{ transportModel Newtonian; nu {NU_WATER}; rho {RHO_WATER}; }}
-air {{ transportModel Newtonian; nu {NU_AIR}; rho {rho_air}; }}
+air {{ transportModel Newtonian; nu {NU_AIR}; rho {case.rho_air}; }}
 sigma 0;
 """)
     _dict(root / "constant/turbulenceProperties", "dictionary", "simulationType laminar;\n")
@@ -200,12 +213,12 @@ def steps_of(log: str) -> int:
     return sum(1 for line in log.splitlines() if line.startswith("Time = "))
 
 
-def interfoam_accuracy(env, plan, rho_air: float = RHO_AIR) -> dict:
+def interfoam_accuracy(env, plan, case: FoamCase = FoamCase()) -> dict:
     """One run writing every output interval: the score against Martin & Moyce, and the
     history (times, column heights, dx) for the converged comparison."""
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
-        write_case(root, plan, T_END, plan.output_dt, rho_air=rho_air)
+        write_case(root, plan, T_END, plan.output_dt, case=case)
         foam(env, root, "blockMesh")
         foam(env, root, "setFields")
         _, _, log = foam(env, root, "interFoam")
@@ -251,12 +264,12 @@ def _is_time(name: str) -> bool:
     return True
 
 
-def interfoam_cost(env, plan, repeats: int, ranks: int, rho_air: float = RHO_AIR) -> dict:
+def interfoam_cost(env, plan, repeats: int, ranks: int, case: FoamCase = FoamCase()) -> dict:
     """Median wall and CPU seconds of runs that write only the last field, less the
     start-up (a one-step run's wall, reported apart)."""
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
-        write_case(root, plan, T_END, T_END, ranks, rho_air)
+        write_case(root, plan, T_END, T_END, ranks, case)
         foam(env, root, "blockMesh")
         foam(env, root, "setFields")
         if ranks > 1:
@@ -265,7 +278,7 @@ def interfoam_cost(env, plan, repeats: int, ranks: int, rho_air: float = RHO_AIR
         for _ in range(repeats):
             wall, cpu, log = foam(env, root, "interFoam", ranks=ranks)
             runs.append((wall, cpu))
-        write_case(root, plan, 1e-4, 1e-4, ranks, rho_air)  # one step of deltaT: the start-up
+        write_case(root, plan, 1e-4, 1e-4, ranks, case)  # one step of deltaT: the start-up
         startup, startup_cpu, _ = foam(env, root, "interFoam", ranks=ranks)
     wall = statistics.median(w for w, _ in runs) - startup
     cpu = statistics.median(c for _, c in runs) - startup_cpu
@@ -290,15 +303,15 @@ def ours_accuracy(f, precision, **switches) -> dict:
     return {**accuracy(t, H, plan), "volume_change": float(vol[-1] / vol[0] - 1)}
 
 
-def converged_references(env, f) -> dict:
+def converged_references(env, f, case: FoamCase) -> dict:
     """The converged answers at spacing factor f, scored like the rows: ours (float64),
     interFoam without air's inertia (the same one-fluid model) and interFoam with air (its
     own two-phase model); their histories are the references of `converged_errors`."""
     plan = v.setup(v.dam_break_scene(1, A), T_END, spacing(f))[1]
     runs = {"ours float64": {**ours_accuracy(f, "float64", dt_scale=REFERENCE_DT_SCALE),
                              "dt_scale": REFERENCE_DT_SCALE},
-            AIRLESS_KEY: interfoam_accuracy(env, plan, AIRLESS),
-            "interFoam 1 rank": interfoam_accuracy(env, plan, RHO_AIR)}
+            AIRLESS_KEY: interfoam_accuracy(env, plan, replace(case, rho_air=AIRLESS)),
+            "interFoam 1 rank": interfoam_accuracy(env, plan, case)}
     histories = {REFERENCE_OF[k]: r.pop("history") for k, r in runs.items()}
     mutual = converged_errors(histories["ours"], {"interFoam without air": histories["interFoam without air"]})
     return {"factor": f, "nx": plan.nx, "nz": plan.nz, "histories": histories, "runs": runs,
@@ -306,15 +319,14 @@ def converged_references(env, f) -> dict:
 
 
 # the reference each run is held to in the chart and the README: the converged solution of the
-# model it solves, from the other code where both solve it (ours and interFoam without air)
+# model it solves, by the same code (ours and interFoam without air also meet the other code's:
+# the two agree to `ours_vs_interfoam_without_air`, the check that the converged answer is one)
 REFERENCE_OF = {"ours float64": "ours", AIRLESS_KEY: "interFoam without air", "interFoam 1 rank": "interFoam"}
-OWN_MODEL = {"ours": "interFoam without air", "interFoam without air": "ours", "interFoam": "interFoam"}
 
 
 def own_model_reference(key: str) -> str:
-    """The reference `key`'s run is held to (OWN_MODEL of its model)."""
-    model = "ours" if key.startswith("ours") else "interFoam without air" if key == AIRLESS_KEY else "interFoam"
-    return OWN_MODEL[model]
+    """The reference `key`'s run is held to: its own code's on its own model."""
+    return "ours" if key.startswith("ours") else "interFoam without air" if key == AIRLESS_KEY else "interFoam"
 
 
 def rates(r, cells, t_end) -> dict:
@@ -335,8 +347,8 @@ def chart(out, path) -> None:
     panels = [("wall", "front_rms", "front RMS relative error vs Martin & Moyce (n^2 = 1)"),
               ("cpu", "front_rms", "front RMS relative error vs Martin & Moyce (n^2 = 1)")]
     if out.get("reference"):
-        xlabel = (f"front ({CHART_DEPTH} deep) vs the converged solution of its model at "
-                  f"x{out['reference']['factor']:g}\n(ours and interFoam without air: the other code's)")
+        xlabel = (f"front ({CHART_DEPTH} deep) vs the converged solution of its own model\n"
+                  f"(the same code at x{out['reference']['factor']:g})")
         panels.append(("wall", "converged", xlabel))
     fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4.4))
     for ax, (per, what, xlabel) in zip(axes, panels, strict=True):
@@ -375,6 +387,8 @@ def main() -> None:
     ap.add_argument("--parallel", type=int, default=2, help="MPI ranks of the parallel interFoam run (1: none)")
     ap.add_argument("--reference", type=float, default=0.5,
                     help="spacing factor of the converged reference runs (0: none; ~3 min at 0.5)")
+    ap.add_argument("--momentum-scheme", choices=sorted(MOMENTUM), default="linearUpwind",
+                    help="interFoam's momentum advection (upwind: first order, more numerical dissipation)")
     ap.add_argument("--quick", action="store_true", help="the coarsest spacing, float32, one repeat, no reference")
     a = ap.parse_args()
     env = openfoam_env()
@@ -385,9 +399,11 @@ def main() -> None:
     precisions = ["float32"] if a.quick else a.precisions.split(",")
     repeats = 1 if a.quick else a.repeats
     version = subprocess.run(["interFoam", "-help"], env=env, capture_output=True, text=True, check=False).stdout
+    case = FoamCase(momentum=a.momentum_scheme)
+    name = "interfoam_dambreak" + ("" if case.momentum == "linearUpwind" else f"-{case.momentum}")  # the README's: the first
     reference, histories = None, {}
     if a.reference > 0 and not a.quick:
-        reference = converged_references(env, a.reference)
+        reference = converged_references(env, a.reference, case)
         histories = reference.pop("histories")
         print(f"x{a.reference:g} references: ours and interFoam without air differ by "
               + ", ".join(f"{100 * e:.2f}% at {k}" for k, e in reference["ours_vs_interfoam_without_air"].items()),
@@ -400,11 +416,12 @@ def main() -> None:
             plan = r.pop("plan")
             row.update(nx=plan.nx, nz=plan.nz, dx=plan.dx, dz=plan.dz, cells=plan.nx * plan.nz)
             row["runs"][f"ours {prec}"] = {**r, "dt": plan.dt, **rates(r, row["cells"], T_END)}
-        for rho_air, ranks_list in ((RHO_AIR, sorted({1, a.parallel})), (AIRLESS, [1])):
-            acc = interfoam_accuracy(env, plan, rho_air)
+        for run_case, ranks_list in ((case, sorted({1, a.parallel})), (replace(case, rho_air=AIRLESS), [1])):
+            acc = interfoam_accuracy(env, plan, run_case)
             for ranks in ranks_list:
-                c = interfoam_cost(env, plan, repeats, ranks, rho_air)
-                key = AIRLESS_KEY if rho_air == AIRLESS else f"interFoam {ranks} rank{'s' if ranks > 1 else ''}"
+                c = interfoam_cost(env, plan, repeats, ranks, run_case)
+                airless = run_case.rho_air == AIRLESS
+                key = AIRLESS_KEY if airless else f"interFoam {ranks} rank{'s' if ranks > 1 else ''}"
                 row["runs"][key] = {**acc, **c, "steps_accuracy_run": acc["steps"], **rates(c, row["cells"], T_END)}
         base = row["runs"]["interFoam 1 rank"]
         for key, r in row["runs"].items():
@@ -421,10 +438,11 @@ def main() -> None:
         rows.append(row)
         out = {"case": "dam break n^2 = 1, a = 0.1 m, 0.6 m tank, free slip, laminar", "t_end": T_END,
                "interfoam": openfoam_version(version), "interfoam_max_courant": MAX_CO, "cpu_count": os.cpu_count(),
+               "interfoam_momentum": MOMENTUM[case.momentum],
                "depths_m": list(THICKNESSES), "converged_window_T": list(CONVERGED_WINDOW), "reference": reference,
                "rows": rows, "ratios": "ours / interFoam 1 rank, same run; > 1 in cell_steps_per_*: ours faster"}
-        write("interfoam_dambreak", out)  # after every spacing: a killed run keeps what it finished
-    chart(out, RESULTS / "interfoam_dambreak.png")
+        write(name, out)  # after every spacing: a killed run keeps what it finished
+    chart(out, RESULTS / f"{name}.png")
 
 
 if __name__ == "__main__":

@@ -338,17 +338,32 @@ def openfoam_version(text: str) -> str:
 
 def interfoam_table(d) -> list[str]:
     m = d["machine"]
+    ref = d.get("reference")
     rows = [f"Grid peer: {openfoam_version(d['interfoam'])} interFoam on our dam break ({d['case']}), the same cells at each spacing, "
             f"its adaptive step at Courant {d['interfoam_max_courant']} ({m['cpu_count']} cores, {m['date'][:10]}; "
             "`benchmarks/interfoam_dambreak.py`, chart `benchmarks/results/interfoam_dambreak.png`). Front RMS error "
-            "against Martin & Moyce; cost without compile / start-up (median of repeats); ratios are ours over "
-            "interFoam serial, measured in the same run:", "",
-            "| spacing x paper | cells | run | front RMS | steps | wall s / sim s | CPU s / sim s "
-            "| cell-steps / wall s | cell-steps / CPU s | ratio per wall s | ratio per CPU s |",
-            "|---|---|---|---|---|---|---|---|---|---|---|"]
+            "against Martin & Moyce read at half a cell of water (the tests' reading) and at 5 mm of water"
+            + (", and against the converged solution of the run's own model (fronts at 2.5 / 5 / 10 mm of water, "
+               f"0.84 <= T <= {d['converged_window_T'][1]:g}, against the same code at half the paper's spacing"
+               ")" if ref else "")
+            + "; cost without compile / start-up (median of repeats); ratios are ours over interFoam serial, "
+            "measured in the same run:", ""]
+    if ref:
+        mutual = " / ".join(f"{100 * e:.2f}" for e in ref["ours_vs_interfoam_without_air"].values())
+        scores = "; ".join(f"{k} {r['front_rms']:.4f} ({r['front_rms_at_depth']['5 mm']:.4f} at 5 mm)"
+                           for k, r in ref["runs"].items())
+        rows += [f"References at {ref['factor']:g} x the paper's spacing ({ref['nx']} x {ref['nz']} cells): ours and "
+                 f"interFoam without air differ by {mutual}% (2.5 / 5 / 10 mm); against Martin & Moyce {scores}.", ""]
+    rows += ["| spacing x paper | cells | run | vs M&M | vs M&M, 5 mm | vs converged, % | steps | wall s / sim s "
+             "| CPU s / sim s | cell-steps / wall s | cell-steps / CPU s | ratio per wall s | ratio per CPU s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in d["rows"]:
         for key, r in row["runs"].items():
+            conv = r.get("vs_converged", {}).get(r.get("held_to"))
+            conv = " / ".join(f"{100 * e:.2f}" for e in conv.values()) if conv else "-"
+            at5 = r.get("front_rms_at_depth", {}).get("5 mm")
             rows.append(f"| {row['factor']:.3g} | {row['nx']} x {row['nz']} | {key} | {r['front_rms']:.4f} "
+                        f"| {'-' if at5 is None else f'{at5:.4f}'} | {conv} "
                         f"| {r['steps']} | {r['wall_per_sim_s']:.3g} | {r['cpu_per_sim_s']:.3g} "
                         f"| {r['cell_steps_per_wall_s']:.3g} | {r['cell_steps_per_cpu_s']:.3g} "
                         f"| {r['ratio_cell_steps_per_wall_s']:.2f} | {r['ratio_cell_steps_per_cpu_s']:.2f} |")
