@@ -11,7 +11,7 @@ in `calibrate/results/summary.json` (fitted values, iterations, wall time, peak 
     python calibrate/twins.py --study sph-mu-alpha       # both, dynamic box
     python calibrate/twins.py --study cross              # SPH alpha, mu fitted to grid records (Case II)
     python calibrate/twins.py --study sph-alpha-box --t-end 0.2 --gradient central   # landscape.py's box scene
-    options: --resolution paper|coarse  --t-end 2.0  --max-iter 30  --noise 0.001
+    options: --resolution paper|coarse  --t-end 2.0  --max-iter 30  --noise 0.001  --params alpha (a subset)
              --gradient reverse|central  --smoothing 0.1
 
 Each fit also reports the Gauss-Newton standard errors of its parameters for records
@@ -65,7 +65,7 @@ def records_from(result, offset: float = 0.0, noise: float = 0.0, seed: int = 0)
 
 
 def run_study(name: str, resolution: str, t_end: float, max_iter: int, noise: float = 0.001,
-              gradient: str = "reverse", smoothing: float = 0.1) -> dict:
+              gradient: str = "reverse", smoothing: float = 0.1, params: tuple[str, ...] | None = None) -> dict:
     jax.config.update("jax_enable_x64", True)
     scene = pj.from_name("L10H10P3")
     if "scene" in STUDIES.get(name, {}):
@@ -82,6 +82,11 @@ def run_study(name: str, resolution: str, t_end: float, max_iter: int, noise: fl
         truth = {k: v for k, v in spec["truth"].items() if k != "offset"}
         ref = simulate(scene, spec["solver"], scene.params().replace(**truth), plan_t, progress=True)
         rec = records_from(ref, spec["truth"].get("offset", 0.0), spec.get("noise", 0.0))
+    if params is not None:  # fit a subset; the rest stay at the records' values (or the study's start)
+        unknown = sorted(set(params) - set(spec["params"]))
+        if unknown:
+            raise SystemExit(f"--params: {', '.join(unknown)} not fitted by study {name!r} (it fits {', '.join(spec['params'])})")
+        spec = {**spec, "params": tuple(params), "start": {k: spec["start"][k] for k in params if k in spec["start"]}}
     plan = pj.plan(scene, spec["solver"], resolution=resolution, precision="float64", t_end=t_end)
     t0 = time.perf_counter()
     fit = calibrate(scene, spec["solver"], rec, spec["params"], start=spec["start"], plan=plan,
@@ -89,7 +94,7 @@ def run_study(name: str, resolution: str, t_end: float, max_iter: int, noise: fl
                     gradient=gradient, smoothing=smoothing)
     wall = time.perf_counter() - t0
     RESULTS.mkdir(parents=True, exist_ok=True)
-    stem = f"{name}-{resolution}-{t_end:g}s" + ("-central" if gradient == "central" else "")
+    stem = study_stem(name, resolution, t_end, gradient, params)
     write_calibration(fit, RESULTS / f"{stem}.h5")
     plot_history(fit, RESULTS / f"{stem}.png", truth=spec["truth"])
     out = {"study": name, "resolution": resolution, "t_end": t_end, "gradient": gradient,
@@ -102,6 +107,12 @@ def run_study(name: str, resolution: str, t_end: float, max_iter: int, noise: fl
     return out
 
 
+def study_stem(name, resolution, t_end, gradient, params=None) -> str:
+    """The result files' stem and the summary's key: study, preset, window (+ gradient, fitted subset)."""
+    return (f"{name}-{resolution}-{t_end:g}s" + ("-central" if gradient == "central" else "")
+            + (f"-{'-'.join(params)}" if params else ""))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--study", required=True, choices=sorted(STUDIES) + ["cross"])
@@ -111,11 +122,14 @@ def main() -> None:
     ap.add_argument("--noise", type=float, default=0.001, help="record noise [m] the standard errors assume")
     ap.add_argument("--gradient", choices=("reverse", "central"), default="reverse")
     ap.add_argument("--smoothing", type=float, default=0.1)
+    ap.add_argument("--params", default=None, help="fit only these (comma list of the study's), e.g. alpha")
     args = ap.parse_args()
-    out = run_study(args.study, args.resolution, args.t_end, args.max_iter, args.noise, args.gradient, args.smoothing)
+    params = tuple(args.params.split(",")) if args.params else None
+    out = run_study(args.study, args.resolution, args.t_end, args.max_iter, args.noise, args.gradient, args.smoothing,
+                    params)
     summary_path = RESULTS / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
-    summary[f"{args.study}-{args.resolution}-{args.t_end:g}s" + ("-central" if args.gradient == "central" else "")] = out
+    summary[study_stem(args.study, args.resolution, args.t_end, args.gradient, params)] = out
     with atomic_path(summary_path) as tmp:
         tmp.write_text(json.dumps(summary, indent=1) + "\n")
 
