@@ -10,7 +10,8 @@ the water-water momentum pass, the boundary-water pass and the continuity pass, 
 jitted alone on the same state (median of repeats). Per CPU-second figures divide by the cores
 JAX uses here. Ratios: float64 over float32 (same process); the reference points of the
 issue (PySPH 2.0e5, jax-sph 1e5, DualSPHysics 5.4 CPU 1.3e6 particle-steps per CPU-second)
-over ours; `pysph_dambreak.py` measures PySPH itself on this machine. jax-sph is not
+over ours; and ours on the reference's own kind of case, a dam break of 20k water particles
+(PySPH's column at dp = 1 cm, float32, from the release, per CPU-second of this process); `pysph_dambreak.py` measures PySPH itself on this machine. jax-sph is not
 measured: its PyPI releases (0.0.2-0.1.0) declare Requires-Python <= 3.11, which pip
 reads as <= 3.11.0 (this machine has 3.11.7), pin jax 0.4.29, and ship no cases (its dam
 break lives in its repository's cases/, not in the wheel); forced past the Python check
@@ -39,6 +40,7 @@ from plungerjax.solver import get_solver
 from plungerjax.sph.forces import boundary_sums, continuity, water_sums
 
 REFERENCE = {"pysph": 2.0e5, "jax_sph": 1.0e5, "dualsphysics_cpu": 1.3e6}  # per CPU-second (the issue)
+DAM_BREAK_20K_DP = 0.01  # [m] PySPH's 1 m x 2 m column at 1 cm: 20,000 water particles, the issue's reference size
 
 
 def stage_split(solver, s, params):
@@ -109,7 +111,8 @@ def dam_break_like_pysph(window, repeats, dp=0.02):
     timing, _ = compile_and_time(advance, state, params, repeats=repeats)
     n = solver.n_particles
     return {"particles": n, "water_particles": int(state.x.shape[0]), "dp": dp, "dt": plan.dt, **timing,
-            "particle_steps_per_s": n * window / timing["median_s"]}
+            "particle_steps_per_s": n * window / timing["median_s"],
+            "particle_steps_per_cpu_s": n * window / timing["cpu_median_s"]}  # this process's CPU time
 
 
 def pysph(python, dx=0.02, tf=0.05, openmp=True):
@@ -143,8 +146,12 @@ def main():
         out["pysph_dam_break"] = {mode: pysph(a.pysph, openmp=(mode == "openmp")) for mode in ("serial", "openmp")}
         out["ratios_measured"] = {f"ours_over_pysph_{m}": ours_db["particle_steps_per_s"] / r["particle_steps_per_s"]
                                   for m, r in out["pysph_dam_break"].items()}
+    # the DualSPHysics point's own kind of case: a dam break of 20k water particles (PySPH's geometry, dp = 1 cm)
+    out["dam_break_20k"] = db20 = dam_break_like_pysph(a.window, a.repeats, dp=DAM_BREAK_20K_DP)
     ours = out["float32"]["particle_steps_per_cpu_s"]
     out["ratios"] = {f"ours_over_{k}": ours / v for k, v in REFERENCE.items()}
+    out["ratios"]["ours_dam_break_20k_over_dualsphysics_cpu"] = (db20["particle_steps_per_cpu_s"]
+                                                                 / REFERENCE["dualsphysics_cpu"])
     if "float64" in out:
         out["ratios"]["float64_over_float32_time"] = out["float64"]["median_s"] / out["float32"]["median_s"]
     out["reference_per_cpu_s"] = REFERENCE

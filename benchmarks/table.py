@@ -78,6 +78,13 @@ def sph_speed_table(d) -> list[str]:
     rows += ["", ratio + "Per CPU-second (float32) against the "
              f"issue's reference points: {q['ours_over_pysph']:.2f}x PySPH (2.0e5), {q['ours_over_jax_sph']:.2f}x "
              f"jax-sph (1e5), {q['ours_over_dualsphysics_cpu']:.2f}x DualSPHysics 5.4 CPU (1.3e6)." + host_speed(d)]
+    if "dam_break_20k" in d:
+        b = d["dam_break_20k"]
+        rows += ["", f"On the DualSPHysics point's own kind of case, a dam break of {b['water_particles']} water "
+                 f"particles ({b['particles']} with the walls; PySPH's column at dp = {100 * b['dp']:g} cm, float32, "
+                 f"from the release): {b['particle_steps_per_s']:.3g} particle-steps/s, "
+                 f"{b['particle_steps_per_cpu_s']:.3g} per CPU-second of this process: "
+                 f"{q['ours_dam_break_20k_over_dualsphysics_cpu']:.2f}x DualSPHysics 5.4 CPU's 1.3e6."]
     if "pysph_dam_break" in d:
         o, p = d["dam_break_like_pysph"], d["pysph_dam_break"]
         rows += ["", f"Measured here on PySPH's own 2D dam break (1 m x 2 m column, 4 m tank): ours {o['particles']} "
