@@ -11,7 +11,7 @@ jitted alone on the same state (median of repeats). Per CPU-second figures divid
 JAX uses here. Ratios: float64 over float32 (same process); the reference points of the
 issue (PySPH 2.0e5, jax-sph 1e5, DualSPHysics 5.4 CPU 1.3e6 particle-steps per CPU-second)
 over ours; and ours on the reference's own kind of case, a dam break of 20k water particles
-(PySPH's column at dp = 1 cm, float32, from the release, per CPU-second of this process); `pysph_dambreak.py` measures PySPH itself on this machine. jax-sph is not
+(PySPH's column at dp = 1 cm, float32, from the state at 0.2 s, per CPU-second of this process); `pysph_dambreak.py` measures PySPH itself on this machine. jax-sph is not
 measured: its PyPI releases (0.0.2-0.1.0) declare Requires-Python <= 3.11, which pip
 reads as <= 3.11.0 (this machine has 3.11.7), pin jax 0.4.29, and ship no cases (its dam
 break lives in its repository's cases/, not in the wheel); forced past the Python check
@@ -41,6 +41,7 @@ from plungerjax.sph.forces import boundary_sums, continuity, water_sums
 
 REFERENCE = {"pysph": 2.0e5, "jax_sph": 1.0e5, "dualsphysics_cpu": 1.3e6}  # per CPU-second (the issue)
 DAM_BREAK_20K_DP = 0.01  # [m] PySPH's 1 m x 2 m column at 1 cm: 20,000 water particles, the issue's reference size
+DAM_BREAK_20K_FROM = 0.2  # [s] timed from the collapsing column, the lists rebuilt at their running rate
 
 
 def stage_split(solver, s, params):
@@ -93,24 +94,28 @@ def one_precision(precision, window, repeats, resolution="paper"):
             "split_s": stage_split(solver, state, params)}
 
 
-def dam_break_like_pysph(window, repeats, dp=0.02):
+def dam_break_like_pysph(window, repeats, dp=0.02, warm_s=0.0):
     """Ours on PySPH's dam_break_2d geometry (a 1 m x 2 m column in a 4 m x 4 m tank) at
-    its spacing, float32, from the release."""
+    its spacing, float32, from the release or, with warm_s, from the state at warm_s [s]
+    (the column collapsing: the neighbour lists rebuilt at their running rate)."""
     from plungerjax import validation as v
     from plungerjax.scene import Column
 
     scene = v.tank(4.0, 0.0, height=4.0, gauges=(3.5,), column=Column(1.0, 2.0))
     scene = scene.replace(run=scene.run.__class__(resolution="custom", dp=dp))
-    solver, plan, params = v.sph_setup(scene, 0.05, "custom", "float32")
-    state = solver.init(params)
+    solver, plan, params = v.sph_setup(scene, max(warm_s, 0.05), "custom", "float32")
+    state = run(solver, params, plan, progress=False)[0] if warm_s > 0 else solver.init(params)
 
     @jax.jit
     def advance(s, p):
         return lax.fori_loop(0, window, lambda _, q: solver.step(q, p), s)
 
     timing, _ = compile_and_time(advance, state, params, repeats=repeats)
+    builds = int(advance(state, params).builds) - int(state.builds)
     n = solver.n_particles
-    return {"particles": n, "water_particles": int(state.x.shape[0]), "dp": dp, "dt": plan.dt, **timing,
+    return {"particles": n, "water_particles": int(state.x.shape[0]), "dp": dp, "dt": plan.dt, "from_s": warm_s,
+            "window_steps": window,
+            "build_fraction": builds / window, **timing,
             "particle_steps_per_s": n * window / timing["median_s"],
             "particle_steps_per_cpu_s": n * window / timing["cpu_median_s"]}  # this process's CPU time
 
@@ -147,7 +152,7 @@ def main():
         out["ratios_measured"] = {f"ours_over_pysph_{m}": ours_db["particle_steps_per_s"] / r["particle_steps_per_s"]
                                   for m, r in out["pysph_dam_break"].items()}
     # the DualSPHysics point's own kind of case: a dam break of 20k water particles (PySPH's geometry, dp = 1 cm)
-    out["dam_break_20k"] = db20 = dam_break_like_pysph(a.window, a.repeats, dp=DAM_BREAK_20K_DP)
+    out["dam_break_20k"] = db20 = dam_break_like_pysph(a.window, a.repeats, DAM_BREAK_20K_DP, DAM_BREAK_20K_FROM)
     ours = out["float32"]["particle_steps_per_cpu_s"]
     out["ratios"] = {f"ours_over_{k}": ours / v for k, v in REFERENCE.items()}
     out["ratios"]["ours_dam_break_20k_over_dualsphysics_cpu"] = (db20["particle_steps_per_cpu_s"]

@@ -82,7 +82,9 @@ def sph_speed_table(d) -> list[str]:
         b = d["dam_break_20k"]
         rows += ["", f"On the DualSPHysics point's own kind of case, a dam break of {b['water_particles']} water "
                  f"particles ({b['particles']} with the walls; PySPH's column at dp = {100 * b['dp']:g} cm, float32, "
-                 f"from the release): {b['particle_steps_per_s']:.3g} particle-steps/s, "
+                 f"{b['window_steps']} steps from t = {b['from_s']:g} s, lists "
+                 f"rebuilt on {100 * b['build_fraction']:.1f}% of them): {b['particle_steps_per_s']:.3g} "
+                 "particle-steps/s, "
                  f"{b['particle_steps_per_cpu_s']:.3g} per CPU-second of this process: "
                  f"{q['ours_dam_break_20k_over_dualsphysics_cpu']:.2f}x DualSPHysics 5.4 CPU's 1.3e6."]
     if "pysph_dam_break" in d:
