@@ -31,7 +31,7 @@ SUITE = {
                                          "--precisions", "float32", "--no-split"]),
     "grid_validation": ("grid_validation.py", [], ["--quick", "--only", GRID_VALIDATION_QUICK]),
     "sph_speed": ("sph_speed.py", [], ["--window", "50", "--repeats", "2", "--resolution", "coarse",
-                                       "--precisions", "float32"]),
+                                       "--precisions", "float32", "--no-dam-break-20k"]),
     "sph_validation": ("sph_validation.py", [], ["--quick", "--only", SPH_VALIDATION_QUICK]),
     "sph_cases": ("sph_cases.py", [], ["--resolution", "coarse", "--cases", "II", "--t-end", "0.5"]),
     "sph_bottom_stop": ("sph_bottom_stop.py", [], ["--t-ends", "0.8", "--variants", "delta=0.1"]),

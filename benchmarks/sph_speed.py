@@ -140,6 +140,8 @@ def main():
     ap.add_argument("--pysph", metavar="PYTHON", help="PySPH's interpreter (its own venv): measure it too")
     ap.add_argument("--resolution", default="paper", help="Case II's preset (the quick suite: coarse)")
     ap.add_argument("--precisions", default="float32,float64", help="comma list (the ratio needs both; float32 first)")
+    ap.add_argument("--no-dam-break-20k", action="store_true",
+                    help="skip the 20k-particle dam break (the DualSPHysics point's case; ~60 s with its warm-up)")
     a = ap.parse_args()
     precisions = comma_list(ap, "--precisions", a.precisions, ("float32", "float64"))
     if "float32" not in precisions:  # the per-CPU-second ratios are float32's
@@ -152,11 +154,12 @@ def main():
         out["ratios_measured"] = {f"ours_over_pysph_{m}": ours_db["particle_steps_per_s"] / r["particle_steps_per_s"]
                                   for m, r in out["pysph_dam_break"].items()}
     # the DualSPHysics point's own kind of case: a dam break of 20k water particles (PySPH's geometry, dp = 1 cm)
-    out["dam_break_20k"] = db20 = dam_break_like_pysph(a.window, a.repeats, DAM_BREAK_20K_DP, DAM_BREAK_20K_FROM)
     ours = out["float32"]["particle_steps_per_cpu_s"]
     out["ratios"] = {f"ours_over_{k}": ours / v for k, v in REFERENCE.items()}
-    out["ratios"]["ours_dam_break_20k_over_dualsphysics_cpu"] = (db20["particle_steps_per_cpu_s"]
-                                                                 / REFERENCE["dualsphysics_cpu"])
+    if not a.no_dam_break_20k:
+        out["dam_break_20k"] = db20 = dam_break_like_pysph(a.window, a.repeats, DAM_BREAK_20K_DP, DAM_BREAK_20K_FROM)
+        out["ratios"]["ours_dam_break_20k_over_dualsphysics_cpu"] = (db20["particle_steps_per_cpu_s"]
+                                                                     / REFERENCE["dualsphysics_cpu"])
     if "float64" in out:
         out["ratios"]["float64_over_float32_time"] = out["float64"]["median_s"] / out["float32"]["median_s"]
     out["reference_per_cpu_s"] = REFERENCE
