@@ -312,20 +312,16 @@ def converged_references(env, f, case: FoamCase) -> dict:
                              "dt_scale": REFERENCE_DT_SCALE},
             AIRLESS_KEY: interfoam_accuracy(env, plan, replace(case, rho_air=AIRLESS)),
             "interFoam 1 rank": interfoam_accuracy(env, plan, case)}
-    histories = {REFERENCE_OF[k]: r.pop("history") for k, r in runs.items()}
+    histories = {model_of(k): r.pop("history") for k, r in runs.items()}
     mutual = converged_errors(histories["ours"], {"interFoam without air": histories["interFoam without air"]})
     return {"factor": f, "nx": plan.nx, "nz": plan.nz, "histories": histories, "runs": runs,
             "ours_vs_interfoam_without_air": mutual["interFoam without air"]}
 
 
-# the reference each run is held to in the chart and the README: the converged solution of the
-# model it solves, by the same code (ours and interFoam without air also meet the other code's:
-# the two agree to `ours_vs_interfoam_without_air`, the check that the converged answer is one)
-REFERENCE_OF = {"ours float64": "ours", AIRLESS_KEY: "interFoam without air", "interFoam 1 rank": "interFoam"}
-
-
-def own_model_reference(key: str) -> str:
-    """The reference `key`'s run is held to: its own code's on its own model."""
+def model_of(key: str) -> str:
+    """The model a run's key solves, named as its code's converged reference: the one a
+    run is held to in the chart and the README (ours and interFoam without air also meet
+    the other code's; the two agree to `ours_vs_interfoam_without_air`)."""
     return "ours" if key.startswith("ours") else "interFoam without air" if key == AIRLESS_KEY else "interFoam"
 
 
@@ -428,7 +424,7 @@ def main() -> None:
             hist = r.pop("history")
             if histories:
                 r["vs_converged"] = converged_errors(hist, histories)
-                r["held_to"] = own_model_reference(key)
+                r["held_to"] = model_of(key)
             r["ratio_cell_steps_per_wall_s"] = r["cell_steps_per_wall_s"] / base["cell_steps_per_wall_s"]
             r["ratio_cell_steps_per_cpu_s"] = r["cell_steps_per_cpu_s"] / base["cell_steps_per_cpu_s"]
             r["ratio_wall_per_sim_s"] = r["wall_per_sim_s"] / base["wall_per_sim_s"]
