@@ -220,10 +220,14 @@ def _domain_length(scene: Scene, solver: str, outlet_buffer: float = OUTLET_BUFF
     if scene.water.column is not None:
         x_far = max(x_far, scene.water.column.width)
     if solver == "sph":
-        # no outlet: far-wall reflection must not reach a gauge before t_end
+        # no outlet: the far-wall reflection must reach no gauge before t_end. A wave from
+        # the box front x0 (at most sqrt(1.5 g h), the crest of A/h = 0.5) goes to the wall
+        # and back to gauge x_g in (D - x0) + (D - x_g) <= c t_end: the farthest gauge
+        # binds (the nearest, used until 2026-12-22, left the far gauge of a 1.2 s Case II
+        # run 18 cm from the wall, where the crest read 0.335 h instead of 0.30 h).
         c = math.sqrt(G * 1.5 * max(scene.water.depth, 1e-3))
         x0 = scene.box.length if scene.box else 0.0
-        need = 0.5 * (c * scene.run.t_end + x0 + min(scene.gauges.x)) + 0.05
+        need = 0.5 * (c * scene.run.t_end + x0 + max(scene.gauges.x)) + 0.05
         need = max(need, x_far + 0.05)
     else:
         need = x_far + outlet_buffer

@@ -26,9 +26,11 @@ def test_dt_respects_the_a_priori_bounds(name, res):
     sph = pj.plan(s, "sph", resolution=res)
     assert sph.dt <= CFL_SPH * sph.h / (sph.c0 + sph.u_max) * (1 + 1e-12)
     assert sph.c0 >= 10 * sph.u_max * (1 - 1e-12)
-    # the SPH tank has no outlet: the far-wall reflection reaches no gauge before t_end
+    # the SPH tank has no outlet: the far-wall reflection reaches no gauge before t_end,
+    # the gauge nearest the wall included (a crest of A/h = 0.5 runs at sqrt(1.5 g h))
     c = math.sqrt(G * 1.5 * s.water.depth)
-    assert (sph.length - s.box.length) + (sph.length - min(s.gauges.x)) >= c * 2.0
+    for x_gauge in s.gauges.x:
+        assert (sph.length - s.box.length) + (sph.length - x_gauge) >= c * 2.0
 
 
 def test_presets_scale_the_spacing():
