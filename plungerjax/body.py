@@ -227,6 +227,17 @@ def body_step(state: BodyState, force: FluidForce, params, model: BodyModel, dt,
                      kick=jnp.ones_like(state.kick)), forces
 
 
+def prescribed_state(state: BodyState, z, w, t_new, stop_length) -> BodyState:
+    """The box put at z [m] moving at w [m/s] at time t_new (a prescribed trajectory:
+    no body equation), with the stop bookkeeping of `body_step` (held once the gap is
+    below stop_length, the first such time recorded)."""
+    below = z < stop_length
+    return BodyState(z=jnp.asarray(z, state.z.dtype), w=jnp.asarray(w, state.w.dtype),
+                     held=jnp.where(below, jnp.ones_like(state.held), state.held),
+                     t_stop=jnp.where(below & (state.held < 0.5), jnp.asarray(t_new, state.t_stop.dtype), state.t_stop),
+                     z_min=jnp.minimum(state.z_min, z), kick=jnp.ones_like(state.kick))
+
+
 def body_init(z0, dtype=jnp.float32) -> BodyState:
     """The box at rest at z0, released at t = 0."""
     z0 = jnp.asarray(z0, dtype)

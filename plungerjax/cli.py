@@ -72,9 +72,9 @@ def cmd_run(args) -> int:
     scene = _scene(args.case, args.resolution, args.t_end, frames=args.frames)
     trajectory = None
     if args.trajectory:
-        if args.solver != "sph":
-            raise SceneError("--trajectory", args.trajectory, "only with --solver sph (the grid box is dynamic)")
-        from .sph.trajectory import Trajectory
+        if args.solver not in ("sph", "rans"):
+            raise SceneError("--trajectory", args.trajectory, "only with --solver sph or rans")
+        from .trajectory import Trajectory
 
         trajectory = Trajectory.read(args.trajectory)
     p = plan(scene, args.solver, precision=args.precision, **_switches(args))
@@ -284,7 +284,7 @@ def parser() -> argparse.ArgumentParser:
                    help="write a state checkpoint every N chunks (0: never; default 10)")
     r.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     r.add_argument("--trajectory", metavar="FILE",
-                   help="SPH: prescribe the box motion from a time,z CSV or a results file's /body")
+                   help="prescribe the box motion (sph, rans) from a time,z CSV or a results file's /body")
     r.add_argument("--bottom", choices=("free-slip", "smooth-wall"),
                    help="grid: the bed free-slip (default, the paper's) or with the law of the wall's shear")
     r.add_argument("--kernel", choices=("johnson", "wendland"), help="SPH kernel (default: the paper's johnson)")

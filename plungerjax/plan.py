@@ -102,7 +102,7 @@ class Plan:
     outlet:          "radiation" where the domain ends before the flume, else "wall".
     sph_kernel:      "johnson" (the paper's, Eqs. 17-18) or "wendland" (SPH).
     density_diffusion: delta-SPH coefficient (0: off, the paper's scheme; 0.1 typical).
-    box_motion:      "dynamic" (dynamic equilibrium) or "prescribed" (a trajectory; SPH).
+    box_motion:      "dynamic" (dynamic equilibrium) or "prescribed" (a trajectory).
     dt_scale:        the multiple of the bounds' dt this plan was made with (plan switch).
     """
 

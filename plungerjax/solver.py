@@ -39,7 +39,7 @@ _PENDING: dict = {}
 
 
 def get_solver(name: str, scene, plan, trajectory=None, members=()):
-    """The solver called `name`, built for (scene, plan); `trajectory` (sph.trajectory
+    """The solver called `name`, built for (scene, plan); `trajectory` (trajectory
     .Trajectory) drives the box when plan.box_motion is "prescribed"; `members`: a
     sweep's member scenes (SPH lays out and pads their particles)."""
     if name in _PENDING:
@@ -51,7 +51,7 @@ def get_solver(name: str, scene, plan, trajectory=None, members=()):
     if name == "rans":
         from .rans.solver import RansSolver
 
-        return RansSolver(scene, plan)
+        return RansSolver(scene, plan, trajectory=trajectory)
     if name == "hydrostatic":
         from .hydrostatic import HydrostaticSolver
 

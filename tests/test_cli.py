@@ -39,7 +39,7 @@ def test_sph_run_from_the_command_line_writes_the_same_results(tmp_path, capsys)
     assert main(args[:-3] + ["--out", str(again), "--quiet", "--trajectory", str(h5)]) == 0
     r2 = read_result(again / "L10H10P3-sph.h5")
     assert abs(r2.body.z - r.body.z).max() < 1e-6 and r2.plan.box_motion == "prescribed"
-    assert main(["run", "L10H10P3", "--trajectory", str(h5), "--out", str(tmp_path / "x")]) == 1
+    assert main(["run", "L10H10P3", "--solver", "hydrostatic", "--trajectory", str(h5), "--out", str(tmp_path / "x")]) == 1
     assert "--trajectory" in capsys.readouterr().err
 
 

@@ -189,3 +189,30 @@ def test_sliver_merging_is_conservative_continuous_and_fills_the_sliver():
     Ve[3, 3] = V_MERGE - eps
     out_e = np.asarray(merge_slivers(jnp.asarray(F), jnp.asarray(Ve)))
     assert np.max(np.abs(out_e - out)) < 1e-9
+
+
+def test_a_box_prescribed_from_the_dynamic_run_gives_the_dynamic_run(tmp_path):
+    """Case II, coarse, float64: the grid's box driven along its own dynamic trajectory,
+    read back from a time,z CSV sampled at the outputs (0.01 s), follows it exactly, keeps
+    the water volume to 1e-5, and reproduces the dynamic run's gauges (same motion, same
+    water) to a small fraction of h: what is left is the table's linear interpolation
+    between samples (the impact's velocity jump spread over 0.01 s)."""
+    from plungerjax.trajectory import Trajectory
+
+    scene, plan, solver, params = case("L10H10P3", 0.5)
+    dyn_state, dyn, _ = run(solver, params, plan, progress=False)
+    t = np.arange(dyn.z.size) * plan.output_dt
+    path = tmp_path / "trajectory.csv"
+    path.write_text("time,z\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(t, np.asarray(dyn.z))))
+    pplan = plan.replace(box_motion="prescribed")
+    with pytest.raises(pj.errors.SceneError, match="trajectory"):
+        get_solver("rans", scene, pplan)
+    psolver = get_solver("rans", scene, pplan, trajectory=Trajectory.read(path))
+    state, obs, _ = run(psolver, params, pplan, progress=False)
+    assert np.max(np.abs(np.asarray(obs.z) - np.asarray(dyn.z))) < 1e-12
+    assert float(state.body.held) == 1.0 and abs(float(state.body.t_stop) - float(dyn_state.body.t_stop)) < 0.011
+    vol = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics["outflow_volume"])
+    assert abs(vol[-1] / vol[0] - 1) < 1e-5
+    diff = np.abs(np.asarray(obs.eta) - np.asarray(dyn.eta))
+    print(f"\nprescribed vs dynamic: gauges differ by {diff.max(0) * 1000} mm (crests {np.asarray(dyn.eta).max(0) * 1000} mm)")
+    assert np.max(diff) < 0.005 * scene.water.depth  # measured 0.11 mm of a 45 mm crest

@@ -24,7 +24,7 @@ from plungerjax.sph.neighbours import (
     pair_list,
     sort_order,
 )
-from plungerjax.sph.trajectory import Trajectory
+from plungerjax.trajectory import Trajectory
 
 
 # -- kernels ---------------------------------------------------------------------------

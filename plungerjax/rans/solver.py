@@ -26,7 +26,8 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
+from ..body import (BodyForces, BodyModel, BodyState, FluidForce, body_init, body_step, box_mass, normal_force,
+                    prescribed_state, still_water_forces)
 from ..errors import SceneError
 from ..gauges import eta_at
 from ..scene import NU_WATER, RHO_WATER, G
@@ -71,7 +72,9 @@ EPS0 = 1e-4  # [m^2 s^-3]: time scale k/eps = 0.1 s, nu_t = 0.09 nu at the start
 class RansSolver:
     name = "rans"
 
-    def __init__(self, scene, plan):
+    def __init__(self, scene, plan, trajectory=None):
+        """trajectory (trajectory.Trajectory): the box's motion when plan.box_motion is
+        "prescribed" (the box then follows it; the fluid force is still computed)."""
         self.turbulent = plan.turbulence == "k-epsilon"
         self.coefficients = Coefficients()
         self.scene, self.plan = scene, plan
@@ -88,6 +91,10 @@ class RansSolver:
             self.box = BoxGrid(b.length, b.height, self.nx, self.nz, self.dx, self.dz, dt)
             self.body_model = BodyModel(height=b.height, stop_length=plan.stop_length,
                                         friction_model=plan.friction_model)
+        self.prescribed = scene.box is not None and plan.box_motion == "prescribed"
+        if self.prescribed and trajectory is None:
+            raise SceneError("trajectory", None, "a time,z table (CSV or results file) for box_motion = 'prescribed'")
+        self.trajectory = trajectory
         if max(scene.gauges.x) >= float(self.xc[-1]):
             raise SceneError("gauges.x", max(scene.gauges.x), f"< {float(self.xc[-1]):.4g} m (last cell centre)")
 
@@ -115,7 +122,7 @@ class RansSolver:
     def init(self, params) -> RansState:
         dt = self.plan.dtype
         if self.box is not None:
-            Z0 = params.depth + params.start
+            Z0 = self.trajectory.at(jnp.zeros(()))[0] if self.prescribed else params.depth + params.start
             F = self.box_at(params).water_at_rest(Z0, params.depth).astype(dt)
         else:
             Z0 = jnp.asarray(-1.0)
@@ -260,7 +267,7 @@ class RansSolver:
         fz1, fx1 = box.forces(to_p * phi1, Z, rate)
         _, fx_hydro = still_water_forces(Z, params.depth, box.L, box.H)
         force = FluidForce(fz0=fz0, fz1=fz1, fx0=fx0, fx1=fx1, fx_hydro=fx_hydro)
-        body, f = body_step(s.body, force, params, self.body_model, dt, s.t + dt)
+        body, f = self.move_body(s, force, params)
         # exact open-volume change of the step
         V_new = box.open_volume(body.z)
         source = -(V_new - V) / dt
@@ -270,6 +277,23 @@ class RansSolver:
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
         its = (i0.iterations + i1.iterations).astype(jnp.int32) + i2
         return u, w, phi, phi1, its, body, forces, geometry
+
+    def move_body(self, s: RansState, force: FluidForce, params):
+        """(new body state, forces) of the step: the body equation (body.py), or the
+        prescribed trajectory, whose mean velocity over the step (z(t + dt) - z) / dt is
+        the box velocity the projection sees (so the swept volume is exact); its forces
+        are the fluid force at that velocity, no friction or contact."""
+        dt, t_new = self.plan.dt, s.t + self.plan.dt
+        if not self.prescribed:
+            return body_step(s.body, force, params, self.body_model, dt, t_new)
+        z_new = self.trajectory.at(t_new)[0].astype(s.body.z.dtype)
+        w = (z_new - s.body.z) / dt
+        zero = jnp.zeros_like(force.fz0)
+        fluid = force.fz0 + force.fz1 * w
+        normal = normal_force(force.fx0 + force.fx1 * w, force.fx_hydro, box_mass(params, self.body_model) * G,
+                              self.body_model.friction_model)  # what would press it on the wall (diagnostic)
+        return (prescribed_state(s.body, z_new, w, t_new, self.plan.stop_length),
+                BodyForces(fluid=fluid, friction=zero, contact=zero, normal=normal))
 
     def added_mass(self, s: RansState, params):
         """The box's added mass per unit width [kg/m] in the state s: the pressure impulse

@@ -52,7 +52,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
+from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_state, still_water_forces
 from ..errors import SceneError
 from ..scene import RHO_WATER, G
 from ..solver import Observation
@@ -60,7 +60,7 @@ from .forces import Constants, Rates, boundary_range, boundary_sums, continuity,
 from .kernels import line_kernel
 from .neighbours import CellGrid, pair_list, sort_order
 from .particles import BOX, FLUID, WALL, Particles, initial_particles, tait_b
-from .trajectory import Trajectory
+from ..trajectory import Trajectory
 
 WINDOW_SAFETY = 1.6  # candidate window over the longest cell run of the initial water
 WINDOW_MULTIPLE = 8
@@ -334,12 +334,7 @@ class SphSolver:
         force = self.box_force(s, r, params)
         if self.motion == "prescribed":
             z, w = self.trajectory.at(t_new)
-            b = s.body
-            below = z < self.plan.stop_length
-            body = BodyState(z=z.astype(b.z.dtype), w=w.astype(b.w.dtype),
-                             held=jnp.where(below, jnp.ones_like(b.held), b.held),
-                             t_stop=jnp.where(below & (b.held < 0.5), t_new, b.t_stop), z_min=jnp.minimum(b.z_min, z),
-                             kick=jnp.ones_like(b.kick))
+            body = prescribed_state(s.body, z, w, t_new, self.plan.stop_length)
             zero = jnp.zeros_like(force.fz0)
             return body, jnp.stack([force.fz0, zero, zero, zero]).astype(s.forces.dtype)
         body, f = body_step(s.body, force, params, self.model, self.plan.dt, t_new)

@@ -1,4 +1,4 @@
-"""Prescribed box motion (the paper's SPH mode): z(t) from a table, linear in between.
+"""Prescribed box motion (the paper's SPH mode, and the grid's): z(t) from a table, linear in between.
 
 Sources: a CSV with columns `time,z` (s, m; `#` comments allowed), a plungerjax results
 file (its `/body/time` and `/body/z`), arrays, or a function of time (sampled). Before the first time the box rests at
@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..errors import RecordError
+from .errors import RecordError
 
 
 class Trajectory(eqx.Module):
