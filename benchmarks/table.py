@@ -115,6 +115,22 @@ def sph_cases_table(d) -> list[str]:
     return rows
 
 
+def motion_swap_table(d) -> list[str]:
+    m = d["machine"]
+    gauges = list(next(iter(d["runs"].values()))["gauges"])
+    times = list(next(iter(d["runs"].values()))["box_z_mm"])
+    rows = [f"Each model with its own box and along the other's box trajectory: {d['case']}, {d['resolution']}, "
+            f"{d['precision']}, {d['t_end']} s ({m['cpu_count']} cores, {m['date'][:10]}; `benchmarks/motion_swap.py`):",
+            "", "| model | box | " + " | ".join(f"H/h at {g} m" for g in gauges) + " | box bottom at "
+            + ", ".join(times) + " s [mm] | stop [s] | wall [s] |",
+            "|---|---|" + "---|" * len(gauges) + "---|---|---|"]
+    for r in d["runs"].values():
+        stop = f"{r['t_stop_s']:.3f}" if r["t_stop_s"] >= 0 else "not held"
+        rows.append(f"| {r['solver']} | {r['box']} | " + " | ".join(f"{r['gauges'][g]['H_over_h']:.3f}" for g in gauges)
+                    + " | " + ", ".join(f"{r['box_z_mm'][t]:.1f}" for t in times) + f" | {stop} | {r['wall_s']:.0f} |")
+    return rows
+
+
 def sph_bottom_stop_table(d) -> list[str]:
     m = d["machine"]
     rows = [f"Does the SPH box reach the bottom? {d['case']}, dynamic box, {d['resolution']} (dp = "
@@ -412,6 +428,7 @@ def tables() -> str:
                      ("sph_cases_paper", sph_cases_table), ("sph_cases_coarse", sph_cases_table),
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
                      ("sph_bottom_stop_coarse", sph_bottom_stop_table), ("sph_bottom_stop_paper", sph_bottom_stop_table),
+                     ("motion_swap_paper", motion_swap_table),
                      ("sweep_speed", sweep_table), ("stability", stability_table),
                      ("physics_switches", physics_switches_table), ("pressure_solve", pressure_solve_table),
                      ("roofline", roofline_table),
