@@ -131,6 +131,19 @@ def motion_swap_table(d) -> list[str]:
     return rows
 
 
+def solitary_propagation_table(d) -> list[str]:
+    m = d["machine"]
+    rows = [f"A solitary wave of A/h = {d['amplitude_over_h']:g} in {100 * d['depth_m']:.0f} cm of water, the same start in "
+            f"both models (the grid's potential flow), crest over A at gauges as it travels ({d['precision']}; grid "
+            f"dx, dz = {1e3 * d['grid_m'][0]:g}, {1e3 * d['grid_m'][1]:g} mm, SPH dp = {1e3 * d['dp_m']:g} mm; "
+            f"{m['cpu_count']} cores, {m['date'][:10]}; `benchmarks/solitary_propagation.py`):", "",
+            "| model | " + " | ".join(f"x = {x:g} m" for x in d["gauges_m"]) + " | wall [s] |",
+            "|---|" + "---|" * len(d["gauges_m"]) + "---|"]
+    for name, r in d["runs"].items():
+        rows.append(f"| {name} | " + " | ".join(f"{c:.3f}" for c in r["crest_over_A"]) + f" | {r['wall_s']:.0f} |")
+    return rows
+
+
 def sph_bottom_stop_table(d) -> list[str]:
     m = d["machine"]
     rows = [f"Does the SPH box reach the bottom? {d['case']}, dynamic box, {d['resolution']} (dp = "
@@ -429,6 +442,7 @@ def tables() -> str:
                      ("sph_validation", sph_validation), ("sph_validation_quick", sph_validation),
                      ("sph_bottom_stop_coarse", sph_bottom_stop_table), ("sph_bottom_stop_paper", sph_bottom_stop_table),
                      ("motion_swap_paper", motion_swap_table),
+                     ("solitary_propagation", solitary_propagation_table),
                      ("sweep_speed", sweep_table), ("stability", stability_table),
                      ("physics_switches", physics_switches_table), ("pressure_solve", pressure_solve_table),
                      ("roofline", roofline_table),
