@@ -36,7 +36,7 @@ SUITE = {
     "sph_cases": ("sph_cases.py", [], ["--resolution", "coarse", "--cases", "II", "--t-end", "0.5"]),
     "sph_bottom_stop": ("sph_bottom_stop.py", [], ["--t-ends", "0.8", "--variants", "delta=0.1"]),
     "motion_swap": ("motion_swap.py", [], ["--resolution", "coarse", "--t-end", "0.5"]),
-    "solitary_propagation": ("solitary_propagation.py", [], ["--dp", "0.008", "--grid", "0.01,0.005", "--alphas", "0.07"]),
+    "solitary_propagation": ("solitary_propagation.py", [], ["--dp", "0.008", "--grid", "0.01,0.005", "--variants", "paper"]),
     "sweep_speed": ("sweep_speed.py", ["--table1", "--table1-solvers", "rans,sph"],
                     ["--t-end", "0.05", "--repeats", "1"]),
     "stability": ("stability.py", [], ["--quick"]),  # after sweep_speed: reads its Table 1 files

@@ -67,6 +67,26 @@ def comma_list(ap, flag: str, text: str, allowed) -> list[str]:
     return items
 
 
+def parse_variant(text: str, allowed=("alpha", "delta")) -> dict:
+    """An SPH scheme variant: 'paper' -> {}; 'alpha=0.02,delta=0.1' -> {'alpha': 0.02, 'delta': 0.1};
+    'kernel=wendland' (where allowed) -> {'kernel': 'wendland'}. Unknown items stop the script."""
+    if text.strip() == "paper":
+        return {}
+    out = {}
+    for item in text.split(","):
+        key, _, value = (x.strip() for x in item.partition("="))
+        if key not in allowed:
+            raise SystemExit(f"--variants: {item!r}: known items are {', '.join(k + '=...' for k in allowed)} (or 'paper')")
+        out[key] = value if key == "kernel" else float(value)
+    return out
+
+
+def sph_switches(variant: dict) -> dict:
+    """The plan switches of a `parse_variant` result (alpha is a parameter, not a switch)."""
+    sw = {"density_diffusion": variant["delta"]} if "delta" in variant else {}
+    return sw | ({"sph_kernel": variant["kernel"]} if "kernel" in variant else {})
+
+
 def now() -> str:
     """The UTC time to the second, ISO 8601 (when a result was measured)."""
     return datetime.now(timezone.utc).isoformat(timespec="seconds")

@@ -7,7 +7,7 @@ scaled with the stretched area and the hydrostatic density under the local surfa
 grid's initial face velocities interpolated to the particles. SPH runs in a tank of the whole
 length (no far-wall reflection before t_end). Writes benchmarks/results/solitary_propagation.json.
 
-    python benchmarks/solitary_propagation.py [--amplitude 0.4] [--alphas 0.07,0.02] [--t-end 0.6]
+    python benchmarks/solitary_propagation.py [--amplitude 0.4] [--variants "paper;alpha=0.02;delta=0.1;kernel=wendland"]
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from _common import write
+from _common import parse_variant, sph_switches, write
 from scipy.interpolate import RegularGridInterpolator  # scipy comes with jax
 
 from plungerjax import validation as v
@@ -68,15 +68,13 @@ def sph_solitary_state(solver, params, grid, grid_state, amplitude):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--amplitude", type=float, default=0.4, help="A/h")
-    ap.add_argument("--alphas", default="0.07,0.02", help="SPH artificial viscosities (comma list)")
+    ap.add_argument("--variants", default="paper;alpha=0.02;delta=0.1;kernel=wendland",
+                    help="SPH schemes, ';'-separated: paper, or alpha=X, delta=Y, kernel=wendland (comma-combined)")
     ap.add_argument("--t-end", type=float, default=0.6)
     ap.add_argument("--dp", type=float, default=0.004, help="SPH spacing [m] (the paper's 4 mm)")
     ap.add_argument("--grid", default="0.005,0.0025", help="grid dx,dz [m] (the paper's)")
     a = ap.parse_args()
-    try:
-        alphas = [float(x) for x in a.alphas.split(",") if x]
-    except ValueError:
-        ap.error(f"--alphas: {a.alphas!r}: a comma list of numbers, e.g. 0.07,0.02")
+    variants = {name: parse_variant(name, ("alpha", "delta", "kernel")) for name in a.variants.split(";") if name}
     dx, dz = (float(x) for x in a.grid.split(","))
     amp = a.amplitude * DEPTH
     scene = v.tank(LENGTH, DEPTH, height=0.2, gauges=GAUGES, solitary=Solitary(amp, CREST_X))
@@ -86,15 +84,18 @@ def main():
                                "cells": grid.nx * grid.nz, "length_m": gplan.length}}
     print(runs, flush=True)
     still = v.tank(LENGTH, DEPTH, height=0.2, gauges=GAUGES)
-    _, plan, params = v.sph_setup(still, a.t_end, a.dp, "float32")
-    plan = plan.replace(length=a.dp * np.floor(LENGTH / a.dp + 1e-9))  # the whole tank (module docstring)
-    sph = get_solver("sph", still, plan)
-    start = sph_solitary_state(sph, params, grid, grid.init(gparams), amp)
-    for alpha in alphas:
-        eta, wall = rolled(sph, params.replace(alpha=jnp.asarray(alpha, plan.dtype)), plan, start)
-        runs[f"SPH alpha {alpha:g}"] = {"crest_over_A": (eta.max(0) / amp).tolist(), "wall_s": wall,
-                                        "particles": sph.n_water, "length_m": float(plan.length)}
-        print(runs, flush=True)
+    grid_start = grid.init(gparams)
+    for name, variant in variants.items():
+        _, plan, params = v.sph_setup(still, a.t_end, a.dp, "float32", **sph_switches(variant))
+        plan = plan.replace(length=a.dp * np.floor(LENGTH / a.dp + 1e-9))  # the whole tank (module docstring)
+        sph = get_solver("sph", still, plan)
+        if "alpha" in variant:
+            params = params.replace(alpha=jnp.asarray(variant["alpha"], plan.dtype))
+        start = sph_solitary_state(sph, params, grid, grid_start, amp)
+        eta, wall = rolled(sph, params, plan, start)
+        runs[f"SPH {name}"] = {"crest_over_A": (eta.max(0) / amp).tolist(), "wall_s": wall, "alpha": float(params.alpha),
+                               "particles": sph.n_water, "length_m": float(plan.length)}
+        print(name, runs[f"SPH {name}"], flush=True)
     write("solitary_propagation", {"amplitude_over_h": a.amplitude, "depth_m": DEPTH, "gauges_m": list(GAUGES),
                                    "t_end": a.t_end, "dp_m": a.dp, "grid_m": [dx, dz], "precision": "float32",
                                    "runs": runs})

@@ -29,30 +29,16 @@ import time
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from _common import commit, earlier, now, write
+from _common import commit, earlier, now, parse_variant, sph_switches, write
 
 import plungerjax as pj
 from plungerjax import validation as v
 from plungerjax.simulate import run
 
 
-def parse_variant(text: str) -> dict:
-    """'paper' -> {}; 'alpha=0.02,delta=0.1' -> {'alpha': 0.02, 'delta': 0.1}."""
-    if text.strip() == "paper":
-        return {}
-    out = {}
-    for item in text.split(","):
-        key, _, value = item.partition("=")
-        if key.strip() not in ("alpha", "delta"):
-            raise SystemExit(f"--variants: {item!r}: known items are alpha=X and delta=Y (or 'paper')")
-        out[key.strip()] = float(value)
-    return out
-
-
 def one(case: str, variant: dict, t_end: float, resolution: str) -> dict:
     scene = pj.from_name(case)
-    switches = {"density_diffusion": variant["delta"]} if "delta" in variant else {}
-    solver, plan, params = v.sph_setup(scene, t_end, resolution, "float32", **switches)
+    solver, plan, params = v.sph_setup(scene, t_end, resolution, "float32", **sph_switches(variant))
     if "alpha" in variant:
         params = eqx.tree_at(lambda p: p.alpha, params, jnp.asarray(variant["alpha"], params.alpha.dtype))
     t0 = time.perf_counter()
