@@ -13,6 +13,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import jax
+import numpy as np
 
 from plungerjax.io import atomic_path
 
@@ -65,6 +66,18 @@ def comma_list(ap, flag: str, text: str, allowed) -> list[str]:
     if unknown or not items:
         ap.error(f"{flag}: {text!r}: unknown {', '.join(unknown) or '(empty)'}; known: {', '.join(allowed)}")
     return items
+
+
+def leading_waves(scene, result) -> dict:
+    """Per gauge ("0.40", ...): the leading wave's H/h, crest and arrival times [s] of a Result."""
+    from plungerjax.gauges import leading_wave
+
+    t, eta = np.asarray(result.gauges.time), np.asarray(result.gauges.eta)
+    out = {}
+    for i, x in enumerate(scene.gauges.x):
+        hh, tc, ta = leading_wave(t, eta[:, i], scene.water.depth)
+        out[f"{x:.2f}"] = {"H_over_h": hh, "crest_time_s": tc, "arrival_s": ta}
+    return out
 
 
 def parse_variant(text: str, allowed=("alpha", "delta")) -> dict:

@@ -15,10 +15,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _common import write
+from _common import leading_waves, write
 
 import plungerjax as pj
-from plungerjax.gauges import leading_wave
 from plungerjax.scene import CASES
 from plungerjax.simulate import simulate
 from plungerjax.trajectory import Trajectory
@@ -34,11 +33,7 @@ def one(scene, solver, resolution, t_end, precision, out: Path, trajectory_file=
     t0 = time.perf_counter()
     result = simulate(scene, solver, plan=plan, progress=False, out=out, trajectory=trajectory)
     wall = time.perf_counter() - t0
-    t = np.asarray(result.gauges.time)
-    gauges = {}
-    for i, x in enumerate(scene.gauges.x):
-        hh, tc, ta = leading_wave(t, np.asarray(result.gauges.eta)[:, i], scene.water.depth)
-        gauges[f"{x:.2f}"] = {"H_over_h": hh, "crest_time_s": tc, "arrival_s": ta}
+    gauges = leading_waves(scene, result)
     bt, bz = np.asarray(result.body.time), np.asarray(result.body.z)
     return {"solver": solver, "box": "dynamic" if trajectory_file is None else f"prescribed ({Path(trajectory_file).name})",
             "gauges": gauges, "box_z_mm": {f"{a:g}": float(np.interp(a, bt, bz)) * 1e3 for a in BOX_TIMES},

@@ -12,10 +12,9 @@ import tempfile
 import time
 
 import numpy as np
-from _common import write
+from _common import leading_waves, write
 
 import plungerjax as pj
-from plungerjax.gauges import leading_wave
 from plungerjax.scene import CASES
 from plungerjax.simulate import simulate
 from plungerjax.solver import get_solver
@@ -29,11 +28,7 @@ def one(case, resolution, t_end, precision, out):
     t0 = time.perf_counter()
     result = simulate(scene, "sph", plan=plan, progress=False, out=out)
     wall = time.perf_counter() - t0
-    t = np.asarray(result.gauges.time)
-    gauges = {}
-    for i, x in enumerate(scene.gauges.x):
-        hh, tc, ta = leading_wave(t, np.asarray(result.gauges.eta)[:, i], scene.water.depth)
-        gauges[f"{x:.2f}"] = {"H_over_h": hh, "crest_time_s": tc, "arrival_s": ta}
+    gauges = leading_waves(scene, result)
     vol = np.asarray(result.diagnostics.water_volume)
     extra = result.diagnostics.extra
     solver = get_solver("sph", scene, plan)
