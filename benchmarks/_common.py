@@ -19,7 +19,6 @@ from plungerjax.io import atomic_path
 
 # `python -m benchmarks --quick` points this at results/quick/ (never read into the README)
 RESULTS = Path(os.environ.get("PLUNGERJAX_BENCH_RESULTS", Path(__file__).resolve().parent / "results"))
-SHARED_DATA = Path(os.environ.get("PLUNGERJAX_SHARED_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
 
 
 def commit() -> str:

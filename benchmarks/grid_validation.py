@@ -24,7 +24,8 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from _common import SHARED_DATA, earlier, holds, now, write  # noqa: E402
+from _common import earlier, holds, now, write  # noqa: E402
+from plungerjax.validation import REFERENCE_DATA  # noqa: E402
 
 from plungerjax import validation as v  # noqa: E402
 
@@ -33,7 +34,7 @@ MM_COLUMN = 0.05715  # [m] Martin & Moyce's column width, 2.25 in (the data's; t
 
 def claims(res: str) -> list:
     """(name, function, {metric: (bound, kind)}): kind 'abs<' for |x| < bound, '>' or '>='."""
-    d = SHARED_DATA
+    d = REFERENCE_DATA
     return [
         ("still_water", lambda: v.still_water(res), {"max_speed": (1e-6, "abs<"), "max_eta": (1e-6, "abs<"),
                                                       "hydrostatic_error": (0.005, "abs<")}),
@@ -87,7 +88,7 @@ def main() -> None:
         base = (0.02, 0.01) if res == "paper" else (0.04, 0.02)
         grids = [(base[0] / 2**i, base[1] / 2**i) for i in range(3)]
         t0 = time.perf_counter()
-        r = v.solitary_convergence(SHARED_DATA, grids)
+        r = v.solitary_convergence(REFERENCE_DATA, grids)
         order = min(r["orders_amplitude_rms_error"])
         out["cases"]["solitary_convergence"] = {"metrics": r, "claims": {
             "orders_amplitude_rms_error": {"value": order, "bound": 1.0, "kind": ">=", "holds": order >= 1.0}},

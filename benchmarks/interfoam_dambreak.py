@@ -58,7 +58,8 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import numpy as np
-from _common import RESULTS, SHARED_DATA, compile_and_time, save_figure, write
+from _common import RESULTS, compile_and_time, save_figure, write
+from plungerjax.validation import REFERENCE_DATA
 
 from plungerjax import validation as v
 from plungerjax.plan import PRESETS
@@ -234,9 +235,9 @@ def interfoam_accuracy(env, plan, case: FoamCase = FoamCase()) -> dict:
 def accuracy(t, H, plan) -> dict:
     """Martin & Moyce scores of one run (half-a-cell reading, then each fixed depth) and
     its history for `converged_errors`."""
-    score = v.score_dam_break(t, [v.column_front(h, plan.dx, plan.dz) for h in H], H[:, 0], 1, SHARED_DATA, A)
+    score = v.score_dam_break(t, [v.column_front(h, plan.dx, plan.dz) for h in H], H[:, 0], 1, REFERENCE_DATA, A)
     at_depth = {label(d): v.score_dam_break(t, [v.front_at_thickness(h, plan.dx, d) for h in H], H[:, 0], 1,
-                                            SHARED_DATA, A)["front_rms"] for d in THICKNESSES}
+                                            REFERENCE_DATA, A)["front_rms"] for d in THICKNESSES}
     return {**score, "front_rms_at_depth": at_depth, "history": (t, H, plan.dx)}
 
 

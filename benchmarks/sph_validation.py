@@ -18,7 +18,8 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from _common import SHARED_DATA, holds, write
+from _common import holds, write
+from plungerjax.validation import REFERENCE_DATA
 
 from plungerjax import validation as v
 
@@ -26,7 +27,7 @@ OPTIONS = {"paper": {}, "delta-SPH 0.1": {"density_diffusion": 0.1}, "wendland":
 
 
 def claims(res: str) -> list:
-    d = SHARED_DATA
+    d = REFERENCE_DATA
     front = 0.05 if res == "paper" else 0.10
     out = [
         ("still_water", lambda: v.sph_still_water(res), {"mean_speed": (0.01, "abs<"),

@@ -43,7 +43,8 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import numpy as np
-from _common import RESULTS, SHARED_DATA, compile_and_time, save_figure, write
+from _common import RESULTS, compile_and_time, save_figure, write
+from plungerjax.validation import REFERENCE_DATA
 from jax import lax
 
 import plungerjax as pj
@@ -87,11 +88,11 @@ def dam_break(solver_name, f, precision, switches, repeats):
     scene = v.dam_break_scene(1)
     t_end = 3.4 / np.sqrt(pj.scene.G / 0.1)
     if solver_name == "rans":
-        r = v.dam_break(1, SHARED_DATA, grid_spacing(f), precision=precision, **switches)
+        r = v.dam_break(1, REFERENCE_DATA, grid_spacing(f), precision=precision, **switches)
         cost = window_cost(*v.setup(scene, t_end, grid_spacing(f), precision, **switches), repeats)
     else:
         dp = PAPER["dp"] * f
-        r = v.sph_dam_break(1, SHARED_DATA, dp, precision=precision, **switches)
+        r = v.sph_dam_break(1, REFERENCE_DATA, dp, precision=precision, **switches)
         cost = window_cost(*v.sph_setup(scene, t_end, dp, precision, **switches), repeats)
     return {**cost, "error": r["front_rms"], "also": {"height_max_error": r["height_max_error"],
                                                       "shift_dT": r["shift_dT"]}}
@@ -100,7 +101,7 @@ def dam_break(solver_name, f, precision, switches, repeats):
 def solitary(solver_name, f, precision, switches, repeats, depths=5.0):
     if solver_name != "rans":
         return None
-    r = v.solitary(0.3, SHARED_DATA, grid_spacing(f), depths=depths, precision=precision, **switches)
+    r = v.solitary(0.3, REFERENCE_DATA, grid_spacing(f), depths=depths, precision=precision, **switches)
     scene = v.solitary_scene(0.3, *v.solitary_flume(depths))
     solver, plan, params = v.setup(scene, 0.1, grid_spacing(f), precision, **switches)
     cost = window_cost(solver, plan, params, repeats)

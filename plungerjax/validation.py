@@ -5,8 +5,9 @@ coarse preset and asserts, and `benchmarks/` runs the same code at the
 paper preset and records the numbers as JSON. Every function takes the resolution (a
 preset name or a (dx, dz) pair) and returns a dict of plain floats.
 
-Reference data (../shared/data, read through `reference`): Martin & Moyce (1952) dam
-break fronts and residual heights; exact solitary-wave celerities (Tanaka's method).
+Reference data (`REFERENCE_DATA`, the package's `data/` folder, whose README gives each
+file's source, licence and checksum): Martin & Moyce (1952) dam break fronts and residual
+heights; exact solitary-wave profiles and celerities (Clamond & Dutykh's method).
 """
 
 from __future__ import annotations
@@ -24,9 +25,11 @@ from .scene import Column, Flume, G, Gauges, Scene, Solitary, Water
 from .simulate import run
 from .solver import get_solver
 
+REFERENCE_DATA = Path(__file__).resolve().parent / "data"
+
 
 def read_reference_csv(path) -> dict:
-    """A ../shared/data CSV: `#` provenance lines, a header row, then numbers."""
+    """A reference CSV (`REFERENCE_DATA`): `#` provenance lines, a header row, then numbers."""
     lines = [ln for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
     names = lines[0].split(",")
     rows = [ln.split(",") for ln in lines[1:]]
@@ -130,7 +133,7 @@ def centroid_track(solver, plan, snaps, depth, level=0.5):
 
 def exact_solitary(eps, data_dir, depth=0.1):
     """(eta(x, x0) [m], c [m/s]): the exact Euler solitary wave of A/h = eps (Clamond &
-    Dutykh, the ../shared/data table, tabulated at A/h = 0.1 ... 0.5 over |x| <= 10 h),
+    Dutykh, the `REFERENCE_DATA` table, tabulated at A/h = 0.1 ... 0.5 over |x| <= 10 h),
     cubic (Catmull-Rom) between the table's points, an exponential tail fitted to its
     last 20 points beyond; jnp-traceable."""
     table = read_reference_csv(Path(data_dir) / "solitary_wave_profiles_exact.csv")

@@ -10,7 +10,7 @@ $$ \frac{\eta}{h} = \epsilon s^2 - \tfrac34 \epsilon^2 s^2 t^2
 $$ c / \sqrt{g h} = 1 + \epsilon/2 - 3\epsilon^2/20 + 3\epsilon^3/56 $$
 
 Its profile is within 1.8e-5 h (eps = 0.1) and 1.3e-3 h (eps = 0.3) of the exact Euler
-solution (../shared/data, Clamond & Dutykh), so it sheds almost no tail.
+solution (`validation.REFERENCE_DATA`, Clamond & Dutykh), so it sheds almost no tail.
 
 Linear standing waves in a closed tank of length L: omega^2 = g k tanh(k h), k = m pi / L.
 """

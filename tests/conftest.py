@@ -14,7 +14,6 @@ import atexit
 import os
 import shutil
 import tempfile
-from pathlib import Path
 
 if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
     _CACHE = tempfile.mkdtemp(prefix="plungerjax-xla-cache-")
@@ -27,12 +26,10 @@ if os.environ.get("PYTEST_XDIST_WORKER"):  # one folder per worker: JAX writes e
 import jax  # noqa: E402
 import pytest
 
-from plungerjax.validation import read_reference_csv
+from plungerjax.validation import REFERENCE_DATA, read_reference_csv
 
 jax.config.update("jax_enable_x64", True)
 
-SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-DATA = Path(os.environ.get("PLUNGERJAX_SHARED_DATA", SHARED_DATA))
 
 
 # The order in which pytest-xdist hands out the files (`--dist=loadfile --no-loadscope-reorder`,
@@ -54,14 +51,13 @@ def pytest_collection_modifyitems(config, items):
 
 
 @pytest.fixture
-def shared_data():
-    if not DATA.is_dir():
-        pytest.fail(f"reference data folder not found: {DATA} (set PLUNGERJAX_SHARED_DATA)")
-    return DATA
+def reference_data():
+    """The package's reference data folder (plungerjax/data, shipped with the package)."""
+    return REFERENCE_DATA
 
 
-def read_shared_csv(path):
-    """A ../shared/data CSV (validation.py's reader) as a table whose masks select rows."""
+def read_reference_table(path):
+    """A reference CSV (validation.py's reader) as a table whose masks select rows."""
     return _Table(read_reference_csv(path))
 
 

@@ -3,7 +3,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import read_shared_csv
+from conftest import read_reference_table
 from jax import lax
 
 import plungerjax as pj
@@ -40,8 +40,8 @@ def test_free_fall_in_air_is_exact():
     assert np.max(np.abs(np.asarray(w) + G * (t - 0.5 * dt))) < 1e-10  # the mean over each step
 
 
-def test_free_fall_matches_the_reference_contact_time(shared_data):
-    rows = read_shared_csv(shared_data / "plunger_yim2008_configs_derived_checks.csv")
+def test_free_fall_matches_the_reference_contact_time(reference_data):
+    rows = read_reference_table(reference_data / "plunger_yim2008_configs_derived_checks.csv")
     rows = rows[rows["zb0_m"] > 0]
     assert rows.size > 0
     dt = 1e-4

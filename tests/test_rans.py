@@ -34,10 +34,10 @@ def test_sloshing_conserves_volume_and_stays_sharp():
 
 
 @pytest.mark.parametrize("n2", [1, 2])
-def test_dam_break_against_martin_moyce(shared_data, n2):
+def test_dam_break_against_martin_moyce(reference_data, n2):
     """Front Z(T) RMS error <= 10% at the coarse preset (fitted gate shift |dT| <= 0.3);
     residual height H(tau) within 0.05; no flotsam; volume conserved."""
-    r = v.dam_break(n2, shared_data, "coarse")
+    r = v.dam_break(n2, reference_data, "coarse")
     print(f"\ndam break n^2={n2}: front RMS {r['front_rms']:.3f} at dT = {r['shift_dT']:+.2f}")
     assert r["front_rms"] < 0.10
     assert r["height_max_error"] < 0.05
@@ -63,12 +63,12 @@ def test_front_at_thickness_is_one_reading_on_every_grid():
 
 
 @pytest.mark.slow  # 35-40 s (two dam breaks), an option beyond the paper's free slip; CI keeps the law-of-the-wall test
-def test_bed_friction_slows_the_dam_break_front_toward_martin_moyce(shared_data):
+def test_bed_friction_slows_the_dam_break_front_toward_martin_moyce(reference_data):
     """Square column at Martin & Moyce's scale (a = 2.25 in), coarse: free slip, the front
     runs ahead as a thin film (RMS 5.4%); the smooth-wall bed's shear slows it (3.7%,
     within 10% coarse; paper grid in benchmarks/grid_validation.py)."""
-    free = v.dam_break(1, shared_data, "coarse", a=0.05715)
-    bed = v.dam_break(1, shared_data, "coarse", a=0.05715, bottom="smooth-wall")
+    free = v.dam_break(1, reference_data, "coarse", a=0.05715)
+    bed = v.dam_break(1, reference_data, "coarse", a=0.05715, bottom="smooth-wall")
     print(f"\nfront RMS free slip {free['front_rms']:.4f}, smooth-wall bed {bed['front_rms']:.4f}")
     assert bed["front_rms"] < 0.8 * free["front_rms"] and bed["front_rms"] < 0.10
     assert bed["height_max_error"] < 0.05 and abs(bed["volume_change"]) < 1e-6
@@ -78,11 +78,11 @@ def test_bed_friction_slows_the_dam_break_front_toward_martin_moyce(shared_data)
 # benchmarks/grid_validation.py holds the same claims
 @pytest.mark.parametrize(("eps", "celerity_bound"), [pytest.param(0.1, 0.03, marks=pytest.mark.slow),
                                                      pytest.param(0.3, 0.01, marks=pytest.mark.slow)])
-def test_solitary_wave_celerity_and_amplitude(shared_data, eps, celerity_bound):
+def test_solitary_wave_celerity_and_amplitude(reference_data, eps, celerity_bound):
     """A/h = 0.1 and 0.3 over 10 depths: celerity within 1% of the exact Euler value
     (A/h = 0.1: 3%, its crest is two cells high on the coarse grid; the 1% claim is
     checked at the paper grid in benchmarks/grid_validation.py), crest kept within 3%."""
-    r = v.solitary(eps, shared_data, "coarse")
+    r = v.solitary(eps, reference_data, "coarse")
     print(f"\nsolitary A/h={eps} coarse: {r}")
     assert r["travelled_depths"] >= 10
     assert abs(r["celerity_error"]) < celerity_bound

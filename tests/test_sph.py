@@ -272,8 +272,8 @@ def dam_break(n2, data):
 
 
 @pytest.mark.parametrize("n2", [1, 2])
-def test_dam_break_front_against_martin_moyce(n2, shared_data):
-    out = dam_break(n2, shared_data)
+def test_dam_break_front_against_martin_moyce(n2, reference_data):
+    out = dam_break(n2, reference_data)
     print(f"\nSPH dam break n^2 = {n2}: {out}")
     assert out["front_rms"] < 0.10
     assert abs(out["shift_dT"]) < 0.3
@@ -288,8 +288,8 @@ RESIDUAL_XFAIL = pytest.mark.xfail(strict=True, reason="a film of water clings t
 
 
 @pytest.mark.parametrize("n2", [pytest.param(1, marks=RESIDUAL_XFAIL), pytest.param(2, marks=RESIDUAL_XFAIL)])
-def test_dam_break_residual_height(n2, shared_data):
-    assert dam_break(n2, shared_data)["height_max_error"] < 0.05
+def test_dam_break_residual_height(n2, reference_data):
+    assert dam_break(n2, reference_data)["height_max_error"] < 0.05
 
 
 @pytest.mark.slow  # ~30 s; benchmarks/sph_validation.py runs it

@@ -1,33 +1,33 @@
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import read_shared_csv
+from conftest import read_reference_table
 
 from plungerjax.waves import solitary_celerity, solitary_surface
 
 
 @pytest.mark.parametrize("eps,tol", [(0.1, 2.5e-5), (0.2, 3.5e-4), (0.3, 1.5e-3)])
-def test_grimshaw_profile_against_the_exact_solution(shared_data, eps, tol):
-    t = read_shared_csv(shared_data / "solitary_wave_profiles_exact.csv")
+def test_grimshaw_profile_against_the_exact_solution(reference_data, eps, tol):
+    t = read_reference_table(reference_data / "solitary_wave_profiles_exact.csv")
     eta = solitary_surface(jnp.asarray(t["x_over_h"]), eps, 1.0)
     assert np.max(np.abs(np.asarray(eta) - t[f"eta_A{eps}"])) < tol
 
 
-def test_grimshaw_celerity_against_the_exact_solution(shared_data):
-    t = read_shared_csv(shared_data / "solitary_wave_celerity_exact_vs_theories.csv")
+def test_grimshaw_celerity_against_the_exact_solution(reference_data):
+    t = read_reference_table(reference_data / "solitary_wave_celerity_exact_vs_theories.csv")
     m = t["A_over_h"] <= 0.4
     fr = np.asarray(solitary_celerity(jnp.asarray(t["A_over_h"][m]), 1.0, g=1.0))
     np.testing.assert_allclose(fr, t["Fr_Grimshaw3"][m], rtol=1e-6)
     assert np.max(np.abs(fr / t["Fr_exact"][m] - 1)) < 2e-3
 
 
-def test_exact_solitary_interpolant_reproduces_the_table(shared_data):
+def test_exact_solitary_interpolant_reproduces_the_table(reference_data):
     """validation.exact_solitary: the table's values at its nodes, symmetric, and its
     exponential tail continuous with the table where it takes over."""
     from plungerjax.validation import exact_solitary, read_reference_csv
 
-    t = read_reference_csv(shared_data / "solitary_wave_profiles_exact.csv")
-    eta, c = exact_solitary(0.3, shared_data, depth=1.0)
+    t = read_reference_csv(reference_data / "solitary_wave_profiles_exact.csv")
+    eta, c = exact_solitary(0.3, reference_data, depth=1.0)
     x = np.asarray(t["x_over_h"])
     inner = np.abs(x) < x[-1] - 0.1
     assert np.max(np.abs(np.asarray(eta(jnp.asarray(x[inner]))) - t["eta_A0.3"][inner])) < 1e-12
@@ -39,7 +39,7 @@ def test_exact_solitary_interpolant_reproduces_the_table(shared_data):
     assert 1.13 < c / np.sqrt(9.81) < 1.15  # Fr of A/h = 0.3
 
 
-def test_amplitude_fit_reads_through_crest_noise(shared_data):
+def test_amplitude_fit_reads_through_crest_noise(reference_data):
     """validation.amplitude_track on a synthetic VOF surface (the exact wave at 0.97 A,
     crest between columns): exact (1e-6) on a clean surface; with +-0.1 dz of column-to-
     column noise (1.7% of A a column; ~20 columns in the upper half, so ~0.4% expected)
@@ -49,7 +49,7 @@ def test_amplitude_fit_reads_through_crest_noise(shared_data):
     from plungerjax.validation import amplitude_track, crest_track, exact_solitary
 
     depth, A, dx, dz = 0.1, 0.03, 0.01, 0.005
-    eta, _ = exact_solitary(0.3, shared_data, depth)
+    eta, _ = exact_solitary(0.3, reference_data, depth)
     xc = (np.arange(200) + 0.5) * dx
     zc = (np.arange(40) + 0.5) * dz
     solver, plan = SimpleNamespace(xc=xc), SimpleNamespace(dx=dx, dz=dz, output_dt=0.01)
