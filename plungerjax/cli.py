@@ -59,6 +59,8 @@ def _switches(args) -> dict:
         sw["box_motion"] = "prescribed"
     if getattr(args, "bottom", None):
         sw["bottom"] = args.bottom
+    if getattr(args, "air", None):
+        sw["air"] = args.air
     if getattr(args, "dt_scale", None) is not None:
         sw["dt_scale"] = args.dt_scale
     return sw
@@ -287,6 +289,8 @@ def parser() -> argparse.ArgumentParser:
                    help="prescribe the box motion (sph, rans) from a time,z CSV or a results file's /body")
     r.add_argument("--bottom", choices=("free-slip", "smooth-wall"),
                    help="grid: the bed free-slip (default, the paper's) or with the law of the wall's shear")
+    r.add_argument("--air", choices=("kept", "vented"),
+                   help="grid: enclosed air keeps its volume (default) or is held at the atmosphere's pressure")
     r.add_argument("--kernel", choices=("johnson", "wendland"), help="SPH kernel (default: the paper's johnson)")
     r.add_argument("--density-diffusion", type=float, metavar="DELTA",
                    help="SPH: delta-SPH coefficient (default 0, the paper's scheme; 0.1 typical)")
@@ -307,6 +311,8 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--precision", choices=("float32", "float64"))
     w.add_argument("--t-end", type=float, help="duration [s]")
     w.add_argument("--dt-scale", type=float, metavar="S", help="multiply the planned time step by S (default 1)")
+    w.add_argument("--air", choices=("kept", "vented"),
+                   help="grid: enclosed air keeps its volume (default) or is held at the atmosphere's pressure")
     w.add_argument("--batch-size", type=int, help="members per vmapped batch (default: what fits 4 GiB)")
     w.add_argument("--strategy", choices=("vmap", "loop"), default="vmap",
                    help="vmap: one batched computation; loop: members in turn through one compiled chunk "

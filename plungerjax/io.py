@@ -10,6 +10,7 @@ Results layout (names other tools may rely on; every dataset has a `units` attri
     /body/forces       (n_t, 4) N/m, attr names = fluid, friction, contact, normal;
                        attr t_stop (s, -1 if the box never stopped)
     /diagnostics/time, /diagnostics/water_volume (m^2 per unit width), /diagnostics/<name>
+        (grid: enclosed_air, m^2 per unit width, the air the water has closed off)
     /fields/time       (n_snap,) s and /fields/<name> (n_snap, ...) snapshots
 
 Every file is written to a temporary name in the same folder and renamed when complete,
@@ -41,7 +42,7 @@ from .scenefile import scene_from_dict, scene_to_dict
 from .solver import FORCE_NAMES
 
 UNITS = {"time": "s", "eta": "m", "z": "m", "w": "m s^-1", "forces": "N m^-1", "water_volume": "m^2",
-         "t_stop": "s", "x": "m"}
+         "t_stop": "s", "x": "m", "enclosed_air": "m^2"}
 FIELD_UNITS = {"F": "1", "p": "Pa", "u": "m s^-1", "w": "m s^-1", "k": "m^2 s^-2", "eps": "m^2 s^-3",
                "x": "m", "z": "m"}
 

@@ -99,6 +99,9 @@ class Plan:
     turbulence:      "k-epsilon" or "laminar" (grid).
     bottom:          "free-slip" (the paper's) or "smooth-wall" (the bed's shear stress by the
                      law of the wall; grid: rans/momentum.py).
+    air:             grid: enclosed air "kept" (at its volume, rans/freesurface.py; default) or
+                     "vented" (held at the atmosphere's pressure, a one-fluid VOF without a
+                     bubble model: the void collapses).
     outlet:          "radiation" where the domain ends before the flume, else "wall".
     sph_kernel:      "johnson" (the paper's, Eqs. 17-18) or "wendland" (SPH).
     density_diffusion: delta-SPH coefficient (0: off, the paper's scheme; 0.1 typical).
@@ -129,6 +132,7 @@ class Plan:
     friction_model: str = "excess"
     turbulence: str = "k-epsilon"
     bottom: str = "free-slip"
+    air: str = "kept"
     outlet: str = "radiation"
     sph_kernel: str = "johnson"
     density_diffusion: float = 0.0
@@ -182,7 +186,7 @@ class Plan:
                          f"box: {self.box_motion}, friction: {self.friction_model}")
         else:
             lines.append(f"  physics         turbulence: {self.turbulence}, friction: {self.friction_model}, "
-                         f"bottom: {self.bottom}")
+                         f"bottom: {self.bottom}, enclosed air: {self.air}")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -292,6 +296,22 @@ def _spacing(scene: Scene, resolution: str) -> dict:
     raise SceneError("resolution", resolution, f"one of {sorted(PRESETS)} or explicit dx, dz, dp")
 
 
+SWITCH_CHOICES = {
+    "friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),
+    "bottom": ("free-slip", "smooth-wall"), "air": ("kept", "vented"), "outlet": ("radiation", "wall"),
+    "chunk_outputs": None, "sph_kernel": ("johnson", "wendland"), "density_diffusion": None,
+    "box_motion": ("dynamic", "prescribed"),
+}  # the plan switches and their choices (None: a number, checked in `plan`)
+
+
+def check_switch(key: str, value, field_name: str | None = None) -> None:
+    """SceneError unless `key` is a plan switch and `value` one of its choices."""
+    if key not in SWITCH_CHOICES:
+        raise SceneError(field_name or key, value, f"a plan switch: {', '.join(SWITCH_CHOICES)}")
+    if SWITCH_CHOICES[key] is not None and value not in SWITCH_CHOICES[key]:
+        raise SceneError(field_name or key, value, f"one of {', '.join(SWITCH_CHOICES[key])}")
+
+
 def plan(
     scene: Scene,
     solver: str = "rans",
@@ -300,7 +320,10 @@ def plan(
     t_end: float | None = None,
     **switches,
 ) -> Plan:
-    """Static settings for running `scene` with `solver` (see the module docstring)."""
+    """Static settings for running `scene` with `solver` (see the module docstring).
+
+    switches: plan switches (`SWITCH_CHOICES`); they override the scene's `[physics]`."""
+    switches = {**scene.physics.switches(), **switches}
     if solver not in SOLVERS:
         raise SceneError("solver", solver, f"one of {', '.join(SOLVERS)}")
     resolution = resolution or scene.run.resolution
@@ -365,18 +388,14 @@ def plan(
         n_outputs=n_outputs, snapshot_outputs=snaps, chunk_outputs=10,
         u_max=u_max, stop_length=stop_length, outlet=outlet, density_diffusion=0.0, dt_scale=float(dt_scale),
     )  # fmt: skip
-    allowed = {"friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),
-               "bottom": ("free-slip", "smooth-wall"), "outlet": ("radiation", "wall"), "chunk_outputs": None,
-               "sph_kernel": ("johnson", "wendland"), "density_diffusion": None,
-               "box_motion": ("dynamic", "prescribed")}
     for key, value in switches.items():
-        if key not in allowed:
-            raise SceneError(key, value, f"a plan switch: {', '.join(allowed)}")
-        if allowed[key] is not None and value not in allowed[key]:
-            raise SceneError(key, value, f"one of {', '.join(allowed[key])}")
+        check_switch(key, value)
         fields[key] = value
     if solver == "sph" and fields.get("bottom", "free-slip") != "free-slip":
         raise SceneError("bottom", fields["bottom"], "free-slip for SPH (its walls are repellent lines, free slip)")
+    if solver != "rans" and "air" in fields:
+        raise SceneError("air", fields["air"], "not set for this solver: the grid alone has enclosed air to keep "
+                         "or vent (SPH has no air phase: its voids are empty)")
     if not 0 <= fields["density_diffusion"] <= 1:
         raise SceneError("density_diffusion", fields["density_diffusion"], "[0, 1] (delta-SPH; 0.1 typical)")
     if not 1 <= fields["chunk_outputs"]:

@@ -198,8 +198,34 @@ class RunSettings:
 
 
 @dataclass(frozen=True)
+class Physics:
+    """Model switches a scene may fix (`[physics]` in a scene file); None leaves the plan's
+    default. Names and choices are the plan's switches (`plan.SWITCH_CHOICES`); switches
+    given to `plan` (the CLI's flags) override these."""
+
+    friction_model: str | None = None
+    turbulence: str | None = None
+    bottom: str | None = None
+    air: str | None = None
+    sph_kernel: str | None = None
+    density_diffusion: float | None = None
+
+    def __post_init__(self):
+        from .plan import check_switch  # the switches' choices live with the plan
+
+        for name, value in self.switches().items():
+            check_switch(name, value, f"physics.{name}")
+        d = self.density_diffusion
+        if d is not None and not (isinstance(d, (int, float)) and 0 <= d <= 1):
+            raise SceneError("physics.density_diffusion", d, "[0, 1] (delta-SPH; 0.1 typical)")
+
+    def switches(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if getattr(self, f.name) is not None}
+
+
+@dataclass(frozen=True)
 class Scene:
-    """One experiment: flume, water, optional box, gauges and run settings."""
+    """One experiment: flume, water, optional box, gauges, run settings and model switches."""
 
     name: str = DEFAULT_CASE
     flume: Flume = field(default_factory=Flume)
@@ -207,6 +233,7 @@ class Scene:
     box: Box | None = field(default_factory=Box)
     gauges: Gauges = field(default_factory=Gauges)
     run: RunSettings = field(default_factory=RunSettings)
+    physics: Physics = field(default_factory=Physics)
 
     def __post_init__(self):
         validate(self)

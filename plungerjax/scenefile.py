@@ -11,6 +11,8 @@ The schema (every key optional unless said; SI units; unknown keys are errors):
     [gauges]  x = [...]                         # m from the end wall
     [run]     t_end, resolution ("coarse"|"paper"|"fine"), dx, dz, dp, precision,
               output_rate (Hz), snapshots = [...] (s)
+    [physics] friction_model, turbulence, bottom, air, sph_kernel, density_diffusion
+              # model switches (plan.SWITCH_CHOICES); the CLI's flags override them
 """
 
 from __future__ import annotations
@@ -21,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SceneError
-from .scene import Box, Column, Flume, Gauges, RunSettings, Scene, Solitary, Water
+from .scene import Box, Column, Flume, Gauges, Physics, RunSettings, Scene, Solitary, Water
 
-_TABLES = {"flume": Flume, "water": Water, "box": Box, "gauges": Gauges, "run": RunSettings}
+_TABLES = {"flume": Flume, "water": Water, "box": Box, "gauges": Gauges, "run": RunSettings, "physics": Physics}
 _NESTED = {("water", "column"): Column, ("water", "solitary"): Solitary}
 
 
@@ -89,7 +91,7 @@ def scene_to_toml(scene: Scene) -> str:
     lines = [f"name = {_value(scene.name)}"]
     for key in _TABLES:
         obj = getattr(scene, key)
-        if obj is None:
+        if obj is None or (key == "physics" and not obj.switches()):
             continue
         lines.append(f"\n[{key}]")
         for f in dataclasses.fields(obj):

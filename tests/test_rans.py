@@ -235,3 +235,30 @@ def test_bed_friction_follows_the_law_of_the_wall():
     expect = np.asarray(friction_velocity(jnp.ones(5), jnp.asarray(h_w / 2), nu)) ** 2 / h_w
     np.testing.assert_allclose(r, expect, rtol=1e-12)
     assert r[3] > r[2] > r[0]  # a thin film feels the bed most
+
+
+@pytest.mark.parametrize("air", ["kept", "vented"])
+def test_the_air_switch_keeps_a_trapped_bubble_or_lets_it_collapse(air):
+    """The plan's `air` (freesurface.py): "kept", the water over a trapped disc of air rises
+    with the disc's buoyancy; "vented" (the void at the atmosphere's pressure, a one-fluid VOF
+    without a bubble model), the same water has nothing under it and falls into the void at
+    about g (the slab between the surface and the disc is at p = 0 on both sides). One step
+    from rest: the sign and size of the water's acceleration just above the disc tell which."""
+    g = 9.81
+    scene = tank(0.4, 0.3, height=0.35, gauges=(0.01,))
+    solver, plan, params = make(scene, 0.01, resolution=(0.01, 0.01), air=air)
+    assert plan.air == air
+    state = solver.init(params)
+    disc = _disc_fraction(np.asarray(solver.x_edges), np.asarray(solver.z_edges), 0.2, 0.15, 0.05)
+    state = type(state)(**{**state.__dict__, "F": state.F * (1 - disc)})
+    enclosed = float(solver.observe(state, params).diagnostics["enclosed_air"])
+    assert abs(enclosed / (np.pi * 0.05**2) - 1) < 0.05  # the disc, read in either mode
+    one = solver.step(state, params)
+    i = int(0.2 / plan.dx)  # the column through the disc's centre
+    top = int(round((0.15 + 0.05) / plan.dz)) + 1  # the first z-face above the disc, in water
+    acceleration = float(one.w[i, top + 1]) / plan.dt
+    print(f"\nair {air}: water above the disc accelerates at {acceleration / g:+.3f} g")
+    if air == "kept":
+        assert acceleration > 0.1 * g
+    else:
+        assert acceleration < -0.5 * g

@@ -111,3 +111,45 @@ def test_scene_is_hashable_and_frozen():
     hash(s)
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.name = "x"
+
+
+def test_a_physics_table_fixes_the_plan_switches_and_flags_override_it(tmp_path):
+    """`[physics]` in a scene file (model switches) reaches the plan and survives the round
+    trip; a switch given to `plan` (the CLI's flag) wins over the file's."""
+    p = tmp_path / "vented.toml"
+    p.write_text('[water]\ndepth = 0.1\n[physics]\nair = "vented"\nbottom = "smooth-wall"\nturbulence = "laminar"\n')
+    s = pj.load(str(p))
+    assert s.physics == pj.scene.Physics(air="vented", bottom="smooth-wall", turbulence="laminar")
+    assert read_scene_file(_written(tmp_path, s)) == s
+    pl = pj.plan(s, "rans", resolution="coarse")
+    assert (pl.air, pl.bottom, pl.turbulence) == ("vented", "smooth-wall", "laminar")
+    assert pj.plan(s, "rans", resolution="coarse", air="kept").air == "kept"
+    assert pj.plan(pj.from_name("L10H10P3"), "rans", resolution="coarse").air == "kept"  # the default
+    assert "[physics]" not in scene_to_toml(pj.from_name("L10H10P3"))  # no table when nothing is fixed
+
+
+def _written(folder, scene):
+    path = folder / "again.toml"
+    path.write_text(scene_to_toml(scene))
+    return path
+
+
+@pytest.mark.parametrize("doc, field, allowed", [
+    ({"physics": {"air": "open"}}, "physics.air", "kept, vented"),
+    ({"physics": {"kernel": "johnson"}}, "physics.kernel", "a known key of [physics]"),
+    ({"physics": {"density_diffusion": 2.0}}, "physics.density_diffusion", "[0, 1]"),
+])
+def test_a_bad_physics_table_names_the_field(doc, field, allowed):
+    with pytest.raises(SceneError) as e:
+        scene_from_dict(doc)
+    assert e.value.field == field and allowed in str(e.value)
+
+
+def test_enclosed_air_is_a_grid_switch():
+    scene = pj.from_name("L10H10P3")
+    with pytest.raises(SceneError) as e:
+        pj.plan(scene, "sph", resolution="coarse", air="vented")
+    assert e.value.field == "air" and "grid alone" in str(e.value)
+    with pytest.raises(SceneError) as e:
+        pj.plan(scene, "rans", resolution="coarse", air="sealed")
+    assert e.value.field == "air" and "kept, vented" in str(e.value)

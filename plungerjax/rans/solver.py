@@ -196,8 +196,11 @@ class RansSolver:
         return (*self.correct(u, w, F, phi, geometry, W, liq), phi, info.iterations.astype(jnp.int32))
 
     def pressure_cells(self, F, geometry):
-        """Water and enclosed air (freesurface.py): the cells with a pressure unknown."""
+        """Water and enclosed air (freesurface.py): the cells with a pressure unknown.
+        With the plan's air "vented", water alone: enclosed air is held at p = 0."""
         V, Ax, Az = geometry
+        if self.plan.air == "vented":
+            return fs.water_mask(F, V)
         return fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == "radiation")
 
     def gravity_share(self, F, V, cells):
@@ -381,8 +384,17 @@ class RansSolver:
             water_volume=jnp.sum(s.F) * self.dx * self.dz,
             diagnostics={"cg_iterations": s.cg_iterations, "cfl": self.cfl(s), "clipped_volume": s.clipped,
                          "outflow_volume": s.outflow, "max_speed": jnp.max(jnp.abs(s.u)),
-                         "t_stop": s.body.t_stop},
+                         "t_stop": s.body.t_stop, "enclosed_air": self.enclosed_air(s, params)},
         )  # fmt: skip
+
+    def enclosed_air(self, s: RansState, params):
+        """Air the water has closed off from the atmosphere [m^2 per metre of width]: the open
+        volume of the air cells not connected to the top (freesurface.vented), kept or vented."""
+        V, Ax, Az = self.geometry(s.body.z, None if self.box is None else self.box_at(params))
+        water = fs.water_mask(s.F, V)
+        enclosed = fs.pressure_cells(s.F, V, Ax, Az, outlet_open=self.plan.outlet == "radiation") - water
+        room = 1.0 if V is None else V
+        return jnp.sum(enclosed * jnp.maximum(room - s.F, 0.0)) * self.dx * self.dz
 
     def cfl(self, s: RansState):
         wet_x = jnp.zeros_like(s.u).at[1:].add(s.F).at[:-1].add(s.F) > 0
