@@ -7,7 +7,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from .errors import PlungerError, SceneError, SolverNotAvailable
+from .errors import PlungerError, ResultsExist, SceneError, SolverNotAvailable
 from .plan import PRESETS, SOLVERS
 
 DEFAULT_CASE = "L10H10P3"
@@ -83,9 +83,10 @@ def cmd_run(args) -> int:
     if not args.quiet:
         print(p.describe(), file=sys.stderr)
     out = Path(args.out)
+    h5 = out / f"{scene.name}-{args.solver}.h5"
+    _refuse_to_lose(h5, scene, p, args)
     result = simulate(scene, args.solver, plan=p, progress=False if args.quiet else None, out=out,
                       checkpoint_every=args.checkpoint_every, resume=args.resume, trajectory=trajectory)
-    h5 = out / f"{scene.name}-{args.solver}.h5"
     pngs = [plot_result(result, out / f"{scene.name}-{args.solver}.png")]
     if result.fields:
         pngs.append(plot_snapshot(result, out / f"{scene.name}-{args.solver}-snapshot.png", t=0.32))
@@ -93,6 +94,23 @@ def cmd_run(args) -> int:
     for png in pngs:
         print(f"wrote {png}")
     return 0
+
+
+def _refuse_to_lose(h5: Path, scene, p, args) -> None:
+    """Stop before a run replaces another run's results file, or resumes from nothing,
+    unless --force."""
+    from .io import run_differences
+
+    if args.force:
+        return
+    checkpoint = h5.with_suffix(".checkpoint.h5")
+    if args.resume and not checkpoint.is_file():
+        raise SceneError("--resume", str(checkpoint), "a run's checkpoint there (none found); "
+                         "--force starts from t = 0")
+    if h5.is_file():
+        differences = run_differences(h5, scene, p, args.solver)
+        if differences:
+            raise ResultsExist(h5, differences)
 
 
 SWEEP_FLAGS = {"drop_height": "start", "mu": "friction", "alpha": "alpha", "density": "density", "depth": "depth",
@@ -246,7 +264,7 @@ def cmd_export(args) -> int:
     if args.gauges_csv is None:
         print("nothing to export: give --gauges-csv OUT.csv", file=sys.stderr)
         return 2
-    print(f"wrote {write_gauges_csv(result, args.gauges_csv)}")
+    print(f"wrote {write_gauges_csv(result, args.gauges_csv, member=args.member)}")
     return 0
 
 
@@ -285,6 +303,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint-every", type=int, default=10, metavar="N",
                    help="write a state checkpoint every N chunks (0: never; default 10)")
     r.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    r.add_argument("--force", action="store_true",
+                   help="replace a results file of a different run; --resume without a checkpoint starts from 0")
     r.add_argument("--trajectory", metavar="FILE",
                    help="prescribe the box motion (sph, rans) from a time,z CSV or a results file's /body")
     r.add_argument("--bottom", choices=("free-slip", "smooth-wall"),
@@ -361,6 +381,7 @@ def parser() -> argparse.ArgumentParser:
     e = sub.add_parser("export", help="export a results file")
     e.add_argument("file", help="a results file (.h5)")
     e.add_argument("--gauges-csv", metavar="OUT.csv", help="write the gauges in the record format")
+    e.add_argument("--member", type=int, metavar="N", help="a sweep's file: the member to export (0-based)")
     e.set_defaults(func=cmd_export)
     return ap
 

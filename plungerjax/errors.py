@@ -23,6 +23,15 @@ class RecordError(PlungerError, ValueError):
         super().__init__(f"{path}: {problem}")
 
 
+class ResultsExist(PlungerError, FileExistsError):
+    """A results file that another run wrote is in the way: names it and what differs."""
+
+    def __init__(self, path, differences: list[str]):
+        self.path, self.differences = str(path), differences
+        super().__init__(f"{path} holds a different run ({'; '.join(differences)}): not replaced; "
+                         "give --force to replace it, or another --out folder")
+
+
 class SolverNotAvailable(PlungerError, NotImplementedError):
     """The requested solver is not implemented yet."""
 

@@ -36,7 +36,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .errors import RecordError
+from .errors import RecordError, SceneError
 from .plan import Plan
 from .scenefile import scene_from_dict, scene_to_dict
 from .solver import FORCE_NAMES
@@ -167,9 +167,45 @@ def write_result_into(f, result: Result) -> None:
         _dataset(fl, name, v, FIELD_UNITS.get(name, "1"))
 
 
+def run_differences(path: str | os.PathLike, scene, plan: Plan, solver: str) -> list[str]:
+    """What differs between the run a results file holds and (scene, plan, solver): one
+    'key: old -> new' line per differing solver, scene value or plan field; [] when the
+    same run (its attributes alone are read)."""
+    with _results_file(path) as f:
+        old_solver = str(f.attrs["solver"])
+        old_scene = json.loads(f.attrs["scene"])
+        old_plan = Plan.from_dict(json.loads(f.attrs["plan"])).to_dict()
+    out = [] if old_solver == solver else [f"solver: {old_solver} -> {solver}"]
+    out += _dict_differences("scene.", old_scene, scene_to_dict(scene))
+    return out + _dict_differences("plan.", old_plan, plan.to_dict())
+
+
+def _dict_differences(prefix: str, old: dict, new: dict) -> list[str]:
+    out = []
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key), new.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _dict_differences(f"{prefix}{key}.", a, b)
+        elif a != b:
+            out.append(f"{prefix}{key}: {a!r} -> {b!r}")
+    return out
+
+
+def _results_file(path):
+    """The open HDF5 file of a plungerjax results file; RecordError for anything else."""
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise RecordError(path, f"not a readable HDF5 results file ({e})") from None
+    if not {"scene", "plan", "solver"} <= set(f.attrs) or "gauges" not in f:
+        f.close()
+        raise RecordError(path, "an HDF5 file, but not a plungerjax results file (no scene, plan or gauges)")
+    return f
+
+
 def read_result(path: str | os.PathLike) -> Result:
     """Read a results file back into the `Result` that was written."""
-    with h5py.File(path, "r") as f:
+    with _results_file(path) as f:
         scene = scene_from_dict(json.loads(f.attrs["scene"]))
         plan = Plan.from_dict(json.loads(f.attrs["plan"]))
         arr = lambda ds: jnp.asarray(ds[()])  # noqa: E731
@@ -319,12 +355,21 @@ def read_records(path: str | os.PathLike, gauges_x=None) -> Records:
     return _check_records(path, np.asarray(time, float), np.asarray(eta, float), x, gauges_x, note)
 
 
-def write_gauges_csv(result: Result, path: str | os.PathLike) -> Path:
-    """The gauges of a result in the record format (atomically)."""
+def write_gauges_csv(result: Result, path: str | os.PathLike, member: int | None = None) -> Path:
+    """The gauges of a result in the record format (atomically); of a sweep's result, those
+    of member `member` (required there: a record holds one run)."""
     path = Path(path)
     x = np.asarray(result.gauges.x)
     header = "time," + ",".join(f"{v:g}" for v in x)
-    data = np.column_stack([np.asarray(result.gauges.time), np.asarray(result.gauges.eta)])
+    eta = np.asarray(result.gauges.eta)
+    n = eta.shape[0] if eta.ndim == 3 else None
+    if n is None and member is not None:
+        raise SceneError("--member", member, "only for a sweep's results file (this one holds one run)")
+    if n is not None:
+        if member is None or not 0 <= member < n:
+            raise SceneError("--member", member, f"a member index 0 ... {n - 1} (a sweep's file: one member a record)")
+        eta = eta[member]
+    data = np.column_stack([np.asarray(result.gauges.time), eta])
     with atomic_path(path) as tmp:
         with open(tmp, "w") as f:
             f.write(f"# plungerjax {result.version}: {result.scene.name}, solver {result.solver}\n")

@@ -59,7 +59,7 @@ import math
 from dataclasses import dataclass
 
 from .errors import SceneError
-from .scene import NU_WATER, G, Scene
+from .scene import NU_WATER, T_END_MAX, G, Scene
 
 # Spacings [m]: "paper" is the paper's grid (dx = 5 mm, dz = 2.5 mm) and SPH lattice
 # (dp = 4 mm); "coarse" doubles them, "fine" halves them.
@@ -331,8 +331,8 @@ def plan(
     if precision not in ("float32", "float64"):
         raise SceneError("precision", precision, "'float32' or 'float64'")
     t_end = scene.run.t_end if t_end is None else t_end
-    if not t_end > 0:
-        raise SceneError("t_end", t_end, "> 0 s")
+    if not 0 < t_end <= T_END_MAX:  # also NaN and inf
+        raise SceneError("t_end", t_end, f"(0, {T_END_MAX:g}] s")
     if t_end != scene.run.t_end:
         scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end))
     sp = _spacing(scene, resolution)

@@ -35,6 +35,7 @@ BOX_HEIGHT = 0.10  # [m], all LIAM boxes
 BOX_DENSITY = 1330.0  # [kg m^-3], specific weight 1.33 t/m^3
 FRICTION = 0.66  # dynamic friction coefficient of the paper
 DEFAULT_GAUGES = (0.40, 0.85)  # [m] from the end wall, the gauges the paper shows
+T_END_MAX = 1000.0  # [s] the longest run a scene may ask for (the paper's records last 2 s)
 
 LENGTHS_CM = (5, 10, 15)
 DEPTHS_CM = (6, 10, 18, 23)
@@ -181,7 +182,8 @@ class RunSettings:
     def __post_init__(self):
         from .plan import PRESETS  # the presets live with the plan
 
-        _positive("run.t_end", self.t_end)
+        if not 0 < self.t_end <= T_END_MAX:  # also NaN and inf
+            raise SceneError("run.t_end", self.t_end, f"(0, {T_END_MAX:g}] s")
         _positive("run.output_rate", self.output_rate)
         if self.resolution not in PRESETS and self.resolution != "custom":
             raise SceneError("run.resolution", self.resolution, f"one of {sorted(PRESETS)} or explicit dx, dz, dp")

@@ -1,10 +1,11 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from plungerjax.cli import main
-from plungerjax.io import read_result
+from plungerjax.io import read_records, read_result
 from plungerjax.scenefile import read_scene_file
 
 
@@ -60,6 +61,40 @@ def test_run_writes_results_and_figure_then_export(tmp_path, capsys):
     csv = tmp_path / "g.csv"
     assert main(["export", str(h5), "--gauges-csv", str(csv)]) == 0
     assert csv.read_text().splitlines()[2] == "time,0.4,0.85"
+
+
+def test_a_run_never_silently_replaces_another_runs_results(tmp_path, capsys):
+    """The same run again replaces its own file; a different one (here a longer t_end) stops
+    with both values named, unless --force; --resume with no checkpoint says so."""
+    out = tmp_path / "out"
+    run = ["run", "L10H10P3", "--solver", "hydrostatic", "--resolution", "coarse", "--out", str(out), "--quiet"]
+    assert main([*run, "--t-end", "0.2"]) == 0
+    assert main([*run, "--t-end", "0.2"]) == 0
+    capsys.readouterr()
+    assert main([*run, "--t-end", "0.3"]) == 1
+    err = capsys.readouterr().err
+    assert "holds a different run" in err and "scene.run.t_end: 0.2 -> 0.3" in err and "--force" in err
+    assert read_result(out / "L10H10P3-hydrostatic.h5").gauges.eta.shape[0] == 21  # untouched
+    assert main([*run, "--t-end", "0.3", "--force"]) == 0
+    assert read_result(out / "L10H10P3-hydrostatic.h5").gauges.eta.shape[0] == 31
+    capsys.readouterr()
+    assert main([*run, "--t-end", "0.3", "--resume"]) == 1
+    err = capsys.readouterr().err
+    assert "--resume" in err and "none found" in err
+
+
+@pytest.mark.parametrize("t_end", ["inf", "nan", "1e9", "0"])
+def test_an_impossible_duration_is_a_clear_error(t_end, capsys):
+    assert main(["run", "L10H10P3", "--resolution", "coarse", "--t-end", t_end, "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "t_end" in err and "(0, 1000] s" in err
+
+
+def test_export_refuses_files_that_are_not_results(tmp_path, capsys):
+    csv = tmp_path / "records.csv"
+    csv.write_text("time,0.4\n0,0\n")
+    assert main(["export", str(csv), "--gauges-csv", str(tmp_path / "g.csv")]) == 1
+    assert "not a readable HDF5 results file" in capsys.readouterr().err
 
 
 def test_console_script_help():
@@ -119,6 +154,11 @@ def test_sweeps_of_both_solvers_overlaid_from_the_command_line(tmp_path, capsys)
                      "--strategy", strategy]) == 0
     files = [str(out / f"short-{s}-sweep.h5") for s in ("rans", "sph")]
     capsys.readouterr()
+    assert main(["export", files[0], "--gauges-csv", str(tmp_path / "m.csv")]) == 1  # which member?
+    assert "--member" in capsys.readouterr().err
+    assert main(["export", files[0], "--gauges-csv", str(tmp_path / "m.csv"), "--member", "1"]) == 0
+    member = np.asarray(read_result(files[0]).gauges.eta)[1]
+    assert np.allclose(read_records(tmp_path / "m.csv").eta, member, rtol=1e-6, atol=1e-9)
     assert main(["figures", *files, "--out", str(out)]) == 0
     assert "short-sweep.png" in capsys.readouterr().out
     assert (out / "short-sweep.png").stat().st_size > 10_000
