@@ -1,13 +1,13 @@
 r"""Rigid-box dynamic equilibrium, wall friction and the smooth bottom stop (both solvers).
 
 The box slides vertically against the end wall, no rotation, per unit width
-(PHYSICS.md, "Body dynamics"):
+(docs/physics.md, "Body dynamics"):
 
 $$ M \frac{dW}{dt} = -M g + F_z - F_f + R, \qquad \frac{dZ}{dt} = W, \qquad M = \rho_b L H $$
 
 with $F_z$ the vertical fluid force, $F_f$ the wall friction and $R$ the bottom contact.
 
-Implicit coupling (DESIGN.md, choice 2). The solvers supply the fluid force as an affine
+Implicit coupling (docs/design.md, choice 2). The solvers supply the fluid force as an affine
 function of the *new* box velocity, $F(W') = F_0 + F_1 W'$ (e.g. from p = p0 + W' p1),
 so the added mass sits in $F_1$ and cannot destabilise the step. The step is staggered
 (leapfrog, symplectic Euler): W is the box's mean velocity over the last step,
@@ -39,7 +39,7 @@ the motion (friction power $-F_f W' \le 0$) and has gradients. Models of N:
 - ``"coulomb"``: the naive model, $N = [F_x]_+$ (stalls the box; for comparison only).
 - ``"none"``: no friction.
 
-$[x]_+$ is a C^1 ramp (exactly 0 for x <= 0). PHYSICS.md explains why the default is not
+$[x]_+$ is a C^1 ramp (exactly 0 for x <= 0). docs/physics.md, "Body dynamics", explains why the default is not
 the Coulomb model.
 
 Bottom stop: a smooth clamp over the last ``stop_length`` (one cell height or one

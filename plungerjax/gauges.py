@@ -1,4 +1,4 @@
-r"""Differentiable free-surface gauges (PHYSICS.md, "Gauges").
+r"""Differentiable free-surface gauges (docs/physics.md, "Gauges").
 
 A solver reduces its state to a free-surface height per column (grid: the column
 integral of the volume fraction; SPH: a kernel-weighted column integral of particle

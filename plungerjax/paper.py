@@ -38,7 +38,7 @@ PAPER = {
 FORCE_TIME = 0.4  # [s] the paper's face-force table (Case III)
 PAPER_SNAPSHOTS = (0.2, 0.32, 0.4, 0.6, 0.8)  # [s] the times of the paper's field figures
 FRAME_EVERY = 0.04  # [s] default animation frame interval of `run_case`
-C_D = 0.09  # eddy viscosity nu_t = C_d k^2 / eps (PHYSICS.md, Eq. 5)
+C_D = 0.09  # eddy viscosity nu_t = C_d k^2 / eps (docs/physics.md, Eq. 5)
 
 
 def _entry(result):

@@ -5,7 +5,7 @@ output cadence, precision, physics switches), so the plan is hashable and part o
 jit cache key. What varies between members of a sweep or is differentiated lives in
 `Params` instead. t = 0 is the release of the box.
 
-Time step (DESIGN.md, choice 5): one fixed dt per run, from a priori bounds on the
+Time step (docs/design.md, choice 5): one fixed dt per run, from a priori bounds on the
 speeds the scene can produce, checked at run time by the driver's guards:
 
     u_max  = max( 1.5 sqrt(2 g (h + max(start, 0))),  1.5x the free fall of the box to the
@@ -36,7 +36,7 @@ speeds the scene can produce, checked at run time by the driver's guards:
                                                     brings them to <= 0.43 and <= 0.37
     grid:  dt <= C_cfl min(dx, dz) / u_max          advective CFL, C_cfl = 0.5
            dt <= 0.25 min(dx, dz)^2 / nu            molecular viscous limit
-    SPH:   c0  = 10 u_max                           Mach <= 0.1 (PHYSICS.md, Tait EOS)
+    SPH:   c0  = 10 u_max                           Mach <= 0.1 (docs/physics.md, "Tait EOS")
            dt <= 0.2 h / (c0 + u_max)               acoustic CFL
            dt <= 0.25 sqrt(h / g)                   body-force limit
 

@@ -8,7 +8,7 @@ The LIAM experiments of Yim et al. (2008, Table 1) are named `L{l}H{h}{start}`:
 box length l in cm (5, 10, 15), still-water depth h in cm (6, 10, 18, 23), and the
 initial box bottom relative to the still-water level (SWL): `P3` = +3 cm (aerial),
 `M3` = -3 cm (partly submerged), `PM0` = 0. The name is authoritative; any name of
-that form is a valid scene, listed in Table 1 or not (PHYSICS.md, "The experiment").
+that form is a valid scene, listed in Table 1 or not (docs/physics.md, "The experiment").
 
 Coordinates: x along the flume from the end wall the box slides on (an assumption the
 paper does not state), z up from the flume bottom. Gauge positions are x in metres.
@@ -27,7 +27,7 @@ import jax.numpy as jnp
 from .errors import SceneError
 from .params import Params
 
-G = 9.81  # gravity [m s^-2] (PHYSICS.md, "RANS model": g = 9.81)
+G = 9.81  # gravity [m s^-2] (docs/physics.md, "Symbols and units": g = 9.81)
 RHO_WATER = 1000.0  # [kg m^-3]
 NU_WATER = 1.0e-6  # kinematic viscosity [m^2 s^-1]
 
@@ -40,7 +40,7 @@ LENGTHS_CM = (5, 10, 15)
 DEPTHS_CM = (6, 10, 18, 23)
 STARTS = {"P3": 0.03, "M3": -0.03, "PM0": 0.0}
 
-# The 19 names the paper's (partly scrambled) Table 1 shows (PHYSICS.md).
+# The 19 names the paper's (partly scrambled) Table 1 shows (docs/physics.md, "The experiment").
 TABLE1 = (
     "L5H6P3", "L5H10P3", "L10H6P3", "L10H10P3", "L10H18P3", "L10H23P3",
     "L5H6M3", "L10H6M3", "L10H10M3", "L10H18M3", "L10H23M3", "L15H6M3",
@@ -146,7 +146,7 @@ class Box:
             raise SceneError("box.friction", self.friction, ">= 0")
 
     def mass(self) -> float:
-        """Mass per unit width [kg m^-1] (PHYSICS.md: M = rho_b L 0.10)."""
+        """Mass per unit width [kg m^-1] (docs/physics.md, "Body dynamics": M = rho_b L H)."""
         return self.density * self.length * self.height
 
 

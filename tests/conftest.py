@@ -1,4 +1,4 @@
-"""Tests check accuracy in float64 (DESIGN.md); the solvers also run in float32.
+"""Tests check accuracy in float64 (docs/design.md, "Precision and tests"); the solvers also run in float32.
 
 XLA's persistent compilation cache is on for the session, in a fresh temporary folder
 (removed at exit; nothing carries over between sessions): the run driver builds a new

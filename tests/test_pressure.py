@@ -50,7 +50,7 @@ def test_pcg_matches_a_dense_solve(pc):
 
 
 def test_multigrid_iterations_on_the_papers_grid():
-    """280 x 160, dz = dx/2, free surface and box: few iterations to 1e-8 (DESIGN.md: 9-12)."""
+    """280 x 160, dz = dx/2, free surface and box: few iterations to 1e-8 (docs/design.md, choice 3: 9-12)."""
     a, liq = free_surface_stencil(280, 160, 0.005, 0.0025, 0.10)
     its = []
     for k in range(3):
@@ -73,7 +73,7 @@ def full_tank_stencil(nx, nz, dx, dz, dtype=jnp.float64):
 def test_transform_preconditioner_is_the_full_tanks_inverse():
     """The cosine transforms invert the full tank's operator: CG converges in one
     iteration; with a free surface (the air cells' identity rows) it needs many more
-    than the multigrid V-cycle (DESIGN.md: 56 against 9-12 on 280 x 160)."""
+    than the multigrid V-cycle (docs/design.md, choice 3: 56 against 9-12 on 280 x 160)."""
     a = full_tank_stencil(280, 160, 0.005, 0.0025)
     f = jax.random.normal(jax.random.PRNGKey(11), a.shape)
     p, info = solve(a, f, tol=1e-10, preconditioner="transform")

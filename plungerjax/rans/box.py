@@ -1,7 +1,7 @@
 r"""The box on the grid: cut-cell geometry and the pressure forces on it.
 
 The box fills 0 <= x <= L, Z <= z <= Z + H. Its footprint on the grid is analytic in Z
-(a FAVOR-like treatment, DESIGN.md choice 1):
+(a FAVOR-like treatment, docs/design.md, choice 1):
 
 - column fraction  a_i = clip((L - x_i^-) / dx, 0, 1)  (static),
 - row fraction     b_j(Z) = |[Z, Z + H] ∩ [z_j^-, z_j^+]| / dz  (piecewise linear in Z),
@@ -13,7 +13,7 @@ The projection enforces, in every water cell, that the fluid leaves it at the ra
 box takes its volume: sum_f A_f u_f h_f = -dV/dt (so water volume is conserved exactly
 while the box moves), and the box's faces are free-slip walls.
 
-Forces per unit width (shear neglected as in the paper; PHYSICS.md): F_z by virtual
+Forces per unit width (shear neglected as in the paper; docs/physics.md, "Body dynamics"): F_z by virtual
 work from the same dV/dZ as the volume source (`forces`), which is
 sum_i a_i dx (p_bottom,i - p_top,i) with p in the cells the faces cross; the front-face
 force F_x = sum_j b_j dz p_front,j.

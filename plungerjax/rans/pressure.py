@@ -14,7 +14,7 @@ Solver: preconditioned conjugate gradients, warm-started, stopped at a relative 
 while dz < dx / 1.5, then both; coefficients averaged onto the coarse faces; 2 + 2
 red-black Gauss-Seidel sweeps in symmetric order; a dense Cholesky solve at the coarsest
 level), which keeps the iteration count near 10 where the constant-coefficient fast
-transform preconditioner needs 50-100 (DESIGN.md, measured on 280 x 160). The baselines
+transform preconditioner needs 50-100 (docs/design.md, choice 3: the prototype, measured on 280 x 160). The baselines
 are options of `solve` for comparison (`benchmarks/pressure_solve.py`): "transform" (the
 constant-coefficient operator of the full tank solved exactly, `transform_preconditioner`),
 "jacobi" and "none".

@@ -7,7 +7,7 @@ Order of one step (each piece a named scope, so profiles show it):
    the outlet face from the radiation condition.
 3. `pressure`: -div(A grad phi) = -div(A u*) - dV/dt in the water (p = rho phi / dt = 0
    at the interface, ghost fluid), multigrid-preconditioned CG warm-started, pressure.py
-   and freesurface.py. With the box, implicit coupling (DESIGN.md choice 2): the box's
+   and freesurface.py. With the box, implicit coupling (docs/design.md, choice 2): the box's
    mean velocity over the step, W' (staggered, body.py), sets dV/dt, so phi = phi0 + W' phi1 (two
    solves), the force on the box is affine in W', and body.py solves for W'; a third,
    warm-started solve then uses the exact open-volume change of the step (box.py), so
@@ -175,7 +175,7 @@ class RansSolver:
     def radiate(self, s: RansState, params):
         r"""Outlet face velocity from the Sommerfeld condition $u_t + C u_x = 0$ (upwind),
         with the local long-wave celerity $C = \sqrt{g (h + \eta_b)}$ at the outlet
-        (PHYSICS.md: a fixed sqrt(g h) is 12% slow at A/h = 0.3)."""
+        (docs/physics.md, "The radiation outlet": a fixed sqrt(g h) is 12% slow at A/h = 0.3)."""
         eta_b = self.surface_height(s.F)[-1] - params.depth
         c = jnp.sqrt(G * jnp.maximum(params.depth + eta_b, 1e-6))
         nu = c * self.plan.dt / self.dx

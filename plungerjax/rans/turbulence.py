@@ -1,7 +1,7 @@
 r"""k-epsilon closure with the nonlinear algebraic Reynolds stress (Lin & Liu 1998).
 
-Reynolds stress, Eq. (4) as corrected in PHYSICS.md (the factor k^3/eps^2 multiplies the
-whole bracket), with $G_{ij} = \partial u_i / \partial x_j$:
+Reynolds stress, Eq. (4) as corrected in docs/physics.md, "Corrections to the paper"
+(the factor k^3/eps^2 multiplies the whole bracket), with $G_{ij} = \partial u_i / \partial x_j$:
 
 $$ \langle u_i'u_j'\rangle = \tfrac23 k\delta_{ij} - C_d\frac{k^2}{\epsilon}(G_{ij}+G_{ji})
   - \frac{k^3}{\epsilon^2}\Big[C_1\big(G_{il}G_{lj}+G_{jl}G_{li}-\tfrac23 G_{lk}G_{kl}\delta_{ij}\big)
@@ -15,7 +15,7 @@ $$ \partial_t k + u_j\partial_j k = \partial_j[(\nu_t/\sigma_k + \nu)\partial_j 
 $$ \partial_t \epsilon + u_j\partial_j\epsilon = \partial_j[(\nu_t/\sigma_\epsilon + \nu)\partial_j \epsilon]
    + C_{1\epsilon}\frac{\epsilon}{k}\nu_t (G_{ij}+G_{ji})G_{ij} - C_{2\epsilon}\frac{\epsilon^2}{k} $$
 
-Coefficients (PHYSICS.md): C_1eps = 1.44, C_2eps = 1.92 (the seed prints 1.9),
+Coefficients (docs/physics.md, "Corrections to the paper"): C_1eps = 1.44, C_2eps = 1.92 (the seed prints 1.9),
 sigma_k = 1.0, sigma_eps = 1.3, and either the constants C_d = 0.09, C1 = 0.0054,
 C2 = -0.0171, C3 = 0.0027 or (default) Lin & Liu's strain-dependent forms, whose
 zero-strain limits they are: C_d = (2/3)/(7.4 + S_max), C1 = 1/(185.2 + D_max^2),

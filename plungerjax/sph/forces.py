@@ -1,4 +1,4 @@
-r"""The pair sums of one step over the sorted candidates (PHYSICS.md), in three passes:
+r"""The pair sums of one step over the sorted candidates (docs/physics.md, "SPH model"), in three passes:
 water-water momentum, boundary-water repellent forces (from the boundary side: few
 particles), and water-water continuity with the new velocities.
 

@@ -1,4 +1,4 @@
-r"""Smoothing kernels in 2D, s = r / h, support s in [0, 2] (PHYSICS.md, "SPH model").
+r"""Smoothing kernels in 2D, s = r / h, support s in [0, 2] (docs/physics.md, "Kernels").
 
 Each kernel gives W(r) and dW/dr; the pair gradient is grad_a W_ab = dW/dr r_ab / r.
 

@@ -1,4 +1,4 @@
-"""Neighbours by sorting (DESIGN.md, choice 4).
+"""Neighbours by sorting (docs/design.md, choice 4).
 
 Particles are binned into square cells of side 2h / reach (2h the kernel support), cell
 index c = cx * ncz + cz (x-major), and sorted by it. The (2 reach + 1)^2 cells around a

@@ -1,6 +1,6 @@
 r"""The initial particles: water on a regular lattice, repellent wall and box particles.
 
-Placement (spacing dp; PHYSICS.md: the paper's lattice, dp = 4 mm):
+Placement (spacing dp; docs/physics.md, "Repellent walls and box": the paper's lattice, dp = 4 mm):
 
 - water particles at ((i + 1/2) dp, (j + 1/2) dz) wherever there is water at t = 0
   (still water of the scene's depth outside the box, or the dam-break column), with
@@ -29,7 +29,7 @@ from ..errors import SceneError
 from ..scene import RHO_WATER, G
 
 FLUID, WALL, BOX = 0, 1, 2
-GAMMA = 7.0  # Tait exponent (PHYSICS.md)
+GAMMA = 7.0  # Tait exponent (docs/physics.md, "Tait EOS")
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,7 @@ class Particles:
 
 
 def tait_b(c0, rho0=RHO_WATER, gamma=GAMMA):
-    """B = c0^2 rho0 / gamma [Pa] (PHYSICS.md, Tait EOS)."""
+    """B = c0^2 rho0 / gamma [Pa] (docs/physics.md, "Tait EOS")."""
     return c0 * c0 * rho0 / gamma
 
 
