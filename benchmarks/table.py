@@ -1,7 +1,8 @@
 """Print the README's benchmark tables (markdown) from benchmarks/results/*.json.
 
     python benchmarks/table.py            # paste between the README's benchmark markers
-    python benchmarks/table.py --write    # replace the block in README.md in place
+    python benchmarks/table.py --write    # replace the block in README.md in place, and
+                                          # write the same tables as docs/benchmarks.md
 """
 
 from __future__ import annotations
@@ -12,6 +13,10 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- benchmarks:begin -->", "<!-- benchmarks:end -->"
+DOCS_PAGE = HERE.parent / "docs" / "benchmarks.md"
+DOCS_HEADER = ("# Benchmarks\n\nThe tables of `benchmarks/results/*.json`, written by `python benchmarks/table.py "
+               "--write` (with the README's block): edit the scripts or rerun them, not this page. What each "
+               "benchmark holds the code to: [validation.md](validation.md).\n\n")
 
 
 def speed_table(d) -> list[str]:
@@ -463,6 +468,7 @@ def main():
         s = readme.read_text()
         i, j = s.index(BEGIN) + len(BEGIN), s.index(END)
         readme.write_text(s[:i] + "\n" + text + s[j:])
+        DOCS_PAGE.write_text(DOCS_HEADER + text)
     else:
         print(text)
 
