@@ -132,11 +132,6 @@ def ramp(x, eps):
     return jnp.where(x < eps, xc * xc / (2.0 * eps), x - 0.5 * eps)
 
 
-def ramp_slope(x, eps):
-    """d ramp / dx, continuous, in [0, 1]."""
-    return jnp.clip(x / eps, 0.0, 1.0)
-
-
 def smooth_sign(w, w_eps=W_EPS):
     """s(W) = tanh(W / w_eps): the direction the friction opposes."""
     return jnp.tanh(w / w_eps)

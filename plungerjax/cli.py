@@ -8,7 +8,8 @@ import sys
 from pathlib import Path
 
 from .errors import PlungerError, ResultsExist, SceneError, SolverNotAvailable
-from .plan import PRESETS, SOLVERS
+from .plan import PRESETS
+from .solver import SOLVERS
 
 DEFAULT_CASE = "L10H10P3"
 

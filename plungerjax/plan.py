@@ -59,6 +59,7 @@ import math
 from dataclasses import dataclass
 
 from .errors import SceneError
+from .solver import SOLVERS
 from .scene import NU_WATER, T_END_MAX, G, Scene
 
 # Spacings [m]: "paper" is the paper's grid (dx = 5 mm, dz = 2.5 mm) and SPH lattice
@@ -68,7 +69,6 @@ PRESETS = {
     "paper": {"dx": 0.005, "dz": 0.0025, "dp": 0.004},
     "fine": {"dx": 0.0025, "dz": 0.00125, "dp": 0.002},
 }
-SOLVERS = ("rans", "sph", "hydrostatic")
 CFL_GRID = 0.5
 SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
 PAPER_DENSITY, HEAVY_EXPONENT = 1330.0, 0.75  # box speeds grow with density above the paper's (docstring)
@@ -77,7 +77,6 @@ DT_SCALE_MAX = 10.0  # the plan switch dt_scale multiplies the bounds' dt (stabi
 CFL_SPH = 0.2
 H_OVER_DP = 1.3  # SPH smoothing length over particle spacing (sph/solver.py: why)
 OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)
-STOP_SPEED = 1.0  # [m s^-1] speed scale of the smooth bottom stop (body.py)
 NX_MULTIPLE, NZ_MULTIPLE = 8, 16  # cell counts rounded up so multigrid can coarsen
 
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 
-from .errors import SceneError, SolverNotAvailable
+from .errors import SceneError
 
 FORCE_NAMES = ("fluid", "friction", "contact", "normal")
 
@@ -35,15 +35,13 @@ class Observation(eqx.Module):
     diagnostics: dict
 
 
-_PENDING: dict = {}
+SOLVERS = ("rans", "sph", "hydrostatic")  # the registry's names: the one list
 
 
 def get_solver(name: str, scene, plan, trajectory=None, members=()):
     """The solver called `name`, built for (scene, plan); `trajectory` (trajectory
     .Trajectory) drives the box when plan.box_motion is "prescribed"; `members`: a
     sweep's member scenes (SPH lays out and pads their particles)."""
-    if name in _PENDING:
-        raise SolverNotAvailable(f"{_PENDING[name]}; available now: {', '.join(available())}")
     if name == "sph":
         from .sph.solver import SphSolver
 
@@ -56,8 +54,4 @@ def get_solver(name: str, scene, plan, trajectory=None, members=()):
         from .hydrostatic import HydrostaticSolver
 
         return HydrostaticSolver(scene, plan)
-    raise SceneError("solver", name, f"one of rans, sph, {', '.join(available())}")
-
-
-def available() -> list[str]:
-    return ["rans", "sph", "hydrostatic"]
+    raise SceneError("solver", name, f"one of {', '.join(SOLVERS)}")

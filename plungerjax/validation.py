@@ -24,6 +24,7 @@ from .rans.vof import fractions_below
 from .scene import Column, Flume, G, Gauges, Scene, Solitary, Water
 from .simulate import run
 from .solver import get_solver
+from .waves import standing_wave_omega
 
 REFERENCE_DATA = Path(__file__).resolve().parent / "data"
 
@@ -237,7 +238,7 @@ def standing_wave(resolution="coarse", amplitude=0.002, t_end=2.0) -> dict:
     i = np.flatnonzero(s[1:] != s[:-1])
     crossings = t[i] - eta[i] * (t[i + 1] - t[i]) / (eta[i + 1] - eta[i])
     omega = 2 * np.pi / (2 * np.mean(np.diff(crossings)))
-    return {"omega_ratio": float(omega / np.sqrt(G * k * np.tanh(k * 0.1))), "crossings": int(len(crossings))}
+    return {"omega_ratio": float(omega / standing_wave_omega(k, float(params.depth))), "crossings": int(len(crossings))}
 
 
 def sloshing(resolution="coarse", amplitude=0.02, t_end=2.0) -> dict:

@@ -39,4 +39,5 @@ def solitary_celerity(amplitude, depth, g=G):
 
 
 def standing_wave_omega(k, depth, g=G):
+    """Linear standing-wave frequency [rad/s]: omega^2 = g k tanh(k h)."""
     return jnp.sqrt(g * k * jnp.tanh(k * depth))

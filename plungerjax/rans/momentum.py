@@ -27,11 +27,6 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 
-def van_leer(r):
-    """psi(r) = (r + |r|) / (1 + |r|): TVD, symmetric, second order for smooth data."""
-    return (r + jnp.abs(r)) / (1.0 + jnp.abs(r))
-
-
 def _limited_slopes(q, axis):
     """Cell slopes of q along axis (edge-padded), van Leer limited; same shape as q."""
     qp = jnp.concatenate([jnp.take(q, jnp.array([0]), axis), q, jnp.take(q, jnp.array([-1]), axis)], axis)
