@@ -195,3 +195,16 @@ def test_progress_bar_draws_on_a_terminal():
     quiet = _io.StringIO()
     ProgressBar(2.0, stream=quiet).update(1.0)
     assert quiet.getvalue() == ""
+
+
+def test_both_solvers_read_a_dam_breaks_gauges_from_the_flume_bottom():
+    """One gauge datum (io.py): eta above the still-water level, and for a dam break, which
+    has none, above the flume bottom. A gauge inside the column reads its height at t = 0 in
+    both solvers (the SPH read it from the column's top, 0, before the rule was one)."""
+    from plungerjax import validation as v
+    from plungerjax.scene import Column
+
+    scene = v.tank(0.6, 0.0, height=0.4, gauges=(0.05,), column=Column(0.1, 0.2))
+    for solver, plan, params in (v.setup(scene, 0.01), v.sph_setup(scene, 0.01)):
+        eta = float(solver.observe(solver.init(params), params).eta[0])
+        assert abs(eta - 0.2) < plan.dz + plan.dp, (plan.solver, eta)

@@ -205,7 +205,6 @@ class SphSolver:
         if self.box is not None and self.motion == "prescribed" and trajectory is None:
             raise SceneError("trajectory", None, "a time,z table (CSV or results file) for box_motion = 'prescribed'")
         self.trajectory = trajectory
-        self.level = scene.water.depth if scene.water.column is None else scene.water.column.height
         parts = [initial_particles(s, plan.length, plan.height, dp, plan.c0) for s in (list(members) or [scene])]
         self.particles = parts[0]
         n_wall = {int(np.sum(q.kind == WALL)) for q in parts}
@@ -373,9 +372,9 @@ class SphSolver:
         )  # fmt: skip
 
     def still_level(self, params):
-        """The still-water level the gauges read eta from: this member's depth (a dam
-        break: the column's top, as the grid's)."""
-        return params.depth if self.scene.water.column is None else self.level
+        """The level the gauges read eta from, the grid's rule (io.py): this member's
+        still-water level; a dam break's, the flume bottom (`Scene.still_water_level`)."""
+        return params.depth if self.scene.water.column is None else self.scene.still_water_level
 
     def max_speed(self, s):
         return jnp.sqrt(jnp.max(s.u * s.u + s.w * s.w))
