@@ -233,6 +233,20 @@ def prescribed_state(state: BodyState, z, w, t_new, stop_length) -> BodyState:
                      z_min=jnp.minimum(state.z_min, z), kick=jnp.ones_like(state.kick))
 
 
+def prescribed_step(state: BodyState, force: FluidForce, params, model: BodyModel, trajectory, dt, t_new):
+    """The box along a prescribed trajectory, the one rule of both solvers; returns (new
+    state, forces). The box is put at z(t_new) moving at the step's mean velocity
+    (z(t_new) - z) / dt, so the volume it sweeps in the step is exact; its forces are the
+    fluid force at that velocity, no friction or contact (no body equation), and the
+    normal force the fluid would press it on the wall with (a diagnostic)."""
+    z_new = trajectory.at(t_new)[0].astype(state.z.dtype)
+    w = (z_new - state.z) / dt
+    zero = jnp.zeros_like(force.fz0)
+    normal = normal_force(force.fx0 + force.fx1 * w, force.fx_hydro, box_mass(params, model) * G, model.friction_model)
+    return (prescribed_state(state, z_new, w, t_new, model.stop_length),
+            BodyForces(fluid=force.fz0 + force.fz1 * w, friction=zero, contact=zero, normal=normal))
+
+
 def body_init(z0, dtype=jnp.float32) -> BodyState:
     """The box at rest at z0, released at t = 0."""
     z0 = jnp.asarray(z0, dtype)

@@ -208,3 +208,34 @@ def test_both_solvers_read_a_dam_breaks_gauges_from_the_flume_bottom():
     for solver, plan, params in (v.setup(scene, 0.01), v.sph_setup(scene, 0.01)):
         eta = float(solver.observe(solver.init(params), params).eta[0])
         assert abs(eta - 0.2) < plan.dz + plan.dp, (plan.solver, eta)
+
+
+def test_both_solvers_move_a_prescribed_box_by_one_rule():
+    """A prescribed box (body.prescribed_step), one rule in both solvers: at z(t) of the
+    table, moving at the step's mean velocity (z(t) - z(t - dt)) / dt, with no friction or
+    contact. The table here bends every 0.37 ms, so the slope at t (what the SPH took before)
+    differs from the step's mean by ~A omega^2 dt ~ 4 mm/s."""
+    import numpy as np
+
+    from plungerjax import validation as v
+    from plungerjax.scene import from_name
+    from plungerjax.trajectory import Trajectory
+
+    scene = from_name("L10H10P3")
+    z0 = scene.box_bottom0()
+    t_table = np.arange(0, 0.05, 3.7e-4)
+    table = Trajectory.from_arrays(t_table, z0 - 0.01 * np.sin(30 * t_table))
+    from plungerjax.solver import get_solver
+
+    plan = pj.plan(scene, "rans", resolution="coarse", precision="float64", t_end=0.03, box_motion="prescribed")
+    grid = get_solver("rans", scene, plan, trajectory=table), plan, scene.params().astype(plan.dtype)
+    sph = v.sph_setup(scene, 0.03, trajectory=table, box_motion="prescribed")
+    for solver, plan, params in (grid, sph):
+        _, obs, _ = run(solver, params, plan, progress=False)
+        t = np.arange(1, plan.n_outputs + 1) * plan.output_dt
+        z_table = lambda s: np.interp(s, t_table, z0 - 0.01 * np.sin(30 * t_table))  # noqa: E731
+        assert np.allclose(np.asarray(obs.z)[1:], z_table(t), atol=1e-12), plan.solver
+        mean = (z_table(t) - z_table(t - plan.dt)) / plan.dt
+        assert np.allclose(np.asarray(obs.w)[1:], mean, atol=1e-9), plan.solver
+        forces = np.asarray(obs.forces)[1:]
+        assert np.all(forces[:, 1:3] == 0), plan.solver  # friction, contact

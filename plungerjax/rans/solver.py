@@ -26,8 +26,8 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ..body import (BodyForces, BodyModel, BodyState, FluidForce, body_init, body_step, box_mass, normal_force,
-                    prescribed_state, still_water_forces)
+from ..body import (BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_step,
+                    still_water_forces)
 from ..errors import SceneError
 from ..gauges import eta_at
 from ..scene import NU_WATER, RHO_WATER, G
@@ -282,21 +282,13 @@ class RansSolver:
         return u, w, phi, phi1, its, body, forces, geometry
 
     def move_body(self, s: RansState, force: FluidForce, params):
-        """(new body state, forces) of the step: the body equation (body.py), or the
-        prescribed trajectory, whose mean velocity over the step (z(t + dt) - z) / dt is
-        the box velocity the projection sees (so the swept volume is exact); its forces
-        are the fluid force at that velocity, no friction or contact."""
+        """(new body state, forces) of the step: the body equation, or the prescribed
+        trajectory (body.prescribed_step: its mean velocity over the step is the box
+        velocity the projection sees, so the swept volume is exact)."""
         dt, t_new = self.plan.dt, s.t + self.plan.dt
         if not self.prescribed:
             return body_step(s.body, force, params, self.body_model, dt, t_new)
-        z_new = self.trajectory.at(t_new)[0].astype(s.body.z.dtype)
-        w = (z_new - s.body.z) / dt
-        zero = jnp.zeros_like(force.fz0)
-        fluid = force.fz0 + force.fz1 * w
-        normal = normal_force(force.fx0 + force.fx1 * w, force.fx_hydro, box_mass(params, self.body_model) * G,
-                              self.body_model.friction_model)  # what would press it on the wall (diagnostic)
-        return (prescribed_state(s.body, z_new, w, t_new, self.plan.stop_length),
-                BodyForces(fluid=fluid, friction=zero, contact=zero, normal=normal))
+        return prescribed_step(s.body, force, params, self.body_model, self.trajectory, dt, t_new)
 
     def added_mass(self, s: RansState, params):
         """The box's added mass per unit width [kg/m] in the state s: the pressure impulse

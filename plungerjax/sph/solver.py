@@ -52,7 +52,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_state, still_water_forces
+from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_step, still_water_forces
 from ..errors import SceneError
 from ..scene import RHO_WATER, G
 from ..solver import Observation
@@ -331,12 +331,10 @@ class SphSolver:
         if self.box is None:
             return s.body, s.forces
         force = self.box_force(s, r, params)
-        if self.motion == "prescribed":
-            z, w = self.trajectory.at(t_new)
-            body = prescribed_state(s.body, z, w, t_new, self.plan.stop_length)
-            zero = jnp.zeros_like(force.fz0)
-            return body, jnp.stack([force.fz0, zero, zero, zero]).astype(s.forces.dtype)
-        body, f = body_step(s.body, force, params, self.model, self.plan.dt, t_new)
+        if self.motion == "prescribed":  # the grid's rule too (body.prescribed_step)
+            body, f = prescribed_step(s.body, force, params, self.model, self.trajectory, self.plan.dt, t_new)
+        else:
+            body, f = body_step(s.body, force, params, self.model, self.plan.dt, t_new)
         return body, jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
 
     def step(self, s: SphState, params) -> SphState:
