@@ -1,9 +1,9 @@
 """Run the benchmark suite: `python -m benchmarks [--quick] [--only NAME,...]` (or `plungerjax bench`).
 
 Full mode runs every script at its paper-preset defaults, writes benchmarks/results/*.json
-and regenerates the README's tables from them (`table.py --write`). `--quick` runs the same
-scripts coarse and short, writes benchmarks/results/quick/*.json and never touches the
-README: a smoke test of the whole suite and a rough look at the numbers in minutes.
+and regenerates docs/benchmarks.md and the README's headline block from them (`table.py
+--write`). `--quick` runs the same scripts coarse and short, writes
+benchmarks/results/quick/*.json and never touches either: a smoke test of the whole suite and a rough look at the numbers in minutes.
 Each script runs in its own process (fresh JIT caches, one compile count per script), in
 turn, so that no two share the cores.
 """

@@ -17,7 +17,7 @@ import numpy as np
 
 from plungerjax.io import atomic_path
 
-# `python -m benchmarks --quick` points this at results/quick/ (never read into the README)
+# `python -m benchmarks --quick` points this at results/quick/ (never read into docs/benchmarks.md or the README)
 RESULTS = Path(os.environ.get("PLUNGERJAX_BENCH_RESULTS", Path(__file__).resolve().parent / "results"))
 
 

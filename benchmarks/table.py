@@ -1,8 +1,9 @@
-"""Print the README's benchmark tables (markdown) from benchmarks/results/*.json.
+"""The benchmark tables (markdown) from benchmarks/results/*.json: all of them on
+docs/benchmarks.md, a few headline numbers in the README.
 
-    python benchmarks/table.py            # paste between the README's benchmark markers
-    python benchmarks/table.py --write    # replace the block in README.md in place, and
-                                          # write the same tables as docs/benchmarks.md
+    python benchmarks/table.py            # print the tables of docs/benchmarks.md
+    python benchmarks/table.py --write    # write docs/benchmarks.md, and the headline block
+                                          # between the README's benchmark markers
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- benchmarks:begin -->", "<!-- benchmarks:end -->"
 DOCS_PAGE = HERE.parent / "docs" / "benchmarks.md"
 DOCS_HEADER = ("# Benchmarks\n\nThe tables of `benchmarks/results/*.json`, written by `python benchmarks/table.py "
-               "--write` (with the README's block): edit the scripts or rerun them, not this page. What each "
+               "--write` (with the README's headline block): edit the scripts or rerun them, not this page. What each "
                "benchmark holds the code to: [validation.md](validation.md).\n\n")
 
 
@@ -461,16 +462,43 @@ def tables() -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
+def _load(name: str):
+    path = HERE / "results" / f"{name}.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def headline() -> str:
+    """The README's block: Case II's speed per model and precision, and a pointer to the rest."""
+    rows = ["Case II, wall seconds per simulated second (the whole set, with dates, hosts and the "
+            "validation tables: [docs/benchmarks.md](docs/benchmarks.md)):", "",
+            "| model, spacing | float32 | float64 | measured |", "|---|---|---|---|"]
+    grid, sph = _load("grid_speed"), _load("sph_speed")
+    if grid:
+        p = grid["precisions"]
+        rows.append(f"| grid, {grid.get('resolution', 'paper')} grid | "
+                    + " | ".join(f"{p[k]['wall_s_per_simulated_s']:.0f}" if k in p else "-" for k in ("float32", "float64"))
+                    + f" | {grid['machine']['cpu_count']} cores, {grid['machine']['date'][:10]} |")
+    if sph:
+        dp = {"coarse": 8, "paper": 4, "fine": 2}.get(sph.get("resolution", "paper"), "?")
+        rows.append(f"| SPH, dp = {dp} mm | "
+                    + " | ".join(f"{sph[k]['wall_s_per_sim_s']:.0f}" if k in sph else "-" for k in ("float32", "float64"))
+                    + f" | {sph['machine']['cpu_count']} cores, {sph['machine']['date'][:10]} |")
+    return "\n".join(rows) + "\n"
+
+
+def write(readme: Path = HERE.parent / "README.md", page: Path = DOCS_PAGE) -> None:
+    """docs/benchmarks.md gets every table; the README's block between its markers, the headline."""
+    s = readme.read_text()
+    i, j = s.index(BEGIN) + len(BEGIN), s.index(END)
+    readme.write_text(s[:i] + "\n" + headline() + s[j:])
+    page.write_text(DOCS_HEADER + tables())
+
+
 def main():
-    text = tables()
     if "--write" in sys.argv:
-        readme = HERE.parent / "README.md"
-        s = readme.read_text()
-        i, j = s.index(BEGIN) + len(BEGIN), s.index(END)
-        readme.write_text(s[:i] + "\n" + text + s[j:])
-        DOCS_PAGE.write_text(DOCS_HEADER + text)
+        write()
     else:
-        print(text)
+        print(tables())
 
 
 if __name__ == "__main__":

@@ -345,16 +345,17 @@ def execute(nb, cwd: Path = HERE, timeout: int = 3600) -> nbformat.NotebookNode:
     return nb
 
 
-README = HERE.parent / "README.md"
+PAPER_PAGE = HERE.parent / "docs" / "paper.md"  # its table of the paper's numbers beside ours
 MARKERS = ("<!-- paper:begin -->", "<!-- paper:end -->")
 
 
-def update_readme(numbers: Path) -> None:
-    """Put numbers.md (written by compare_models at the paper preset) between the README's markers."""
-    text = README.read_text()
+def update_paper_page(numbers: Path, page: Path = PAPER_PAGE) -> None:
+    """Put numbers.md (written by compare_models at the paper preset) between the markers of
+    docs/paper.md (the README quotes Case II's headline numbers from it)."""
+    text = page.read_text()
     a, b = text.index(MARKERS[0]) + len(MARKERS[0]), text.index(MARKERS[1])
-    README.write_text(text[:a] + "\n" + numbers.read_text() + text[b:])
-    print(f"updated {README} from {numbers}")
+    page.write_text(text[:a] + "\n" + numbers.read_text() + text[b:])
+    print(f"updated {page} from {numbers}")
 
 
 def main(argv=None) -> int:
@@ -379,7 +380,7 @@ def main(argv=None) -> int:
         print(f"wrote {HERE / f'{name}.ipynb'}")
     numbers = HERE / "figures" / "paper" / "numbers.md"
     if args.execute and "compare_models" in only and args.resolution in (None, "paper") and numbers.exists():
-        update_readme(numbers)
+        update_paper_page(numbers)
     return 0
 
 
