@@ -1,4 +1,5 @@
-"""The README's set-up commands are what .ci/run runs; its Python examples run as written."""
+"""The README's set-up commands are what .ci/run runs; its Python examples and scene file run as
+written; its benchmark block is the one table.py writes."""
 
 import re
 from pathlib import Path
@@ -21,16 +22,59 @@ def test_readme_opens_with_the_two_commands():
 
 def test_python_examples_run(capsys):
     blocks = _blocks("python")
-    assert len(blocks) == 3  # run, gradient, sweep
+    assert len(blocks) == 4  # the grid solver's Case II; then, hydrostatic: run, gradient, sweep
     ns = {}
     for code in blocks:
         exec(compile(code, str(README), "exec"), ns)
     out = capsys.readouterr().out.splitlines()
-    t_stop, shape = out[0].split(" ", 1)
+    h_over_depth, t_stop_grid = map(float, out[0].split())
+    assert 0.40 < h_over_depth < 0.50  # coarse Case II: 0.448 (docs/paper.md); the paper's ~0.4
+    assert 0.25 < t_stop_grid < 0.40  # the box reaches the bottom (0.365 s at the paper grid)
+    t_stop, shape = out[1].split(" ", 1)
     assert 0.1 < float(t_stop) < 0.2 and shape == "(41, 2)"
-    d_start, d_density = map(float, out[1].split())
+    d_start, d_density = map(float, out[2].split())
     assert d_start > 0.5 and d_density != 0.0  # the box is still falling at 0.15 s
     assert ns["result"].body.z.shape == (41,)
+
+
+def test_the_scene_file_example_is_a_valid_scene_file(tmp_path):
+    """The README's scene file, [physics] included, reads as written, and its switches reach
+    the plan unless a flag overrides them."""
+    import plungerjax as pj
+    from plungerjax.scenefile import read_scene_file
+
+    (toml,) = _blocks("toml")
+    path = tmp_path / "my-test.toml"
+    path.write_text(toml)
+    scene = read_scene_file(path)
+    assert scene.name == "my-test" and scene.box.start == 0.03
+    assert set(scene.physics.switches()) == {"friction_model", "turbulence", "bottom", "air", "sph_kernel",
+                                             "density_diffusion"}
+    assert scene.physics.air == "kept" and scene.physics.density_diffusion == 0.0
+    path.write_text(toml.replace('air = "kept"', 'air = "vented"'))  # a scene's switch reaches the plan,
+    vented = read_scene_file(path)                                     # and a flag overrides it
+    assert pj.plan(vented, "rans", resolution="coarse", t_end=0.5).air == "vented"
+    assert pj.plan(vented, "rans", resolution="coarse", t_end=0.5, air="kept").air == "kept"
+
+
+def test_benchmark_tables_write_the_docs_page_and_the_readmes_headline(tmp_path):
+    """`python benchmarks/table.py --write` puts every table on docs/benchmarks.md and a short
+    headline, linking that page, between the README's markers."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("table", README.parent / "benchmarks" / "table.py")
+    table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(table)
+    readme, page = tmp_path / "README.md", tmp_path / "benchmarks.md"
+    readme.write_text(README.read_text())
+    table.write(readme, page)
+    block = readme.read_text().split(table.BEGIN)[1].split(table.END)[0]
+    assert block.strip() == table.headline().strip() and "docs/benchmarks.md" in block
+    assert len(block.splitlines()) <= 12  # a headline, not the tables
+    assert page.read_text() == table.DOCS_HEADER + table.tables()
+    assert "Grid solver speed" in page.read_text() and "SPH speed" in page.read_text()
+    outside = lambda text: (text.split(table.BEGIN)[0], text.split(table.END)[1])  # noqa: E731
+    assert outside(readme.read_text()) == outside(README.read_text())  # nothing else changes
 
 
 # --- docs/: the same for its pages, and every citation of them resolves --------------------------------------------
