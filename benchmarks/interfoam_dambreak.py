@@ -321,7 +321,7 @@ def converged_references(env, f, case: FoamCase) -> dict:
 
 def model_of(key: str) -> str:
     """The model a run's key solves, named as its code's converged reference: the one a
-    run is held to in the chart and the README (ours and interFoam without air also meet
+    run is held to in the chart and docs/benchmarks.md (ours and interFoam without air also meet
     the other code's; the two agree to `ours_vs_interfoam_without_air`)."""
     return "ours" if key.startswith("ours") else "interFoam without air" if key == AIRLESS_KEY else "interFoam"
 
@@ -397,7 +397,7 @@ def main() -> None:
     repeats = 1 if a.quick else a.repeats
     version = subprocess.run(["interFoam", "-help"], env=env, capture_output=True, text=True, check=False).stdout
     case = FoamCase(momentum=a.momentum_scheme)
-    name = "interfoam_dambreak" + ("" if case.momentum == "linearUpwind" else f"-{case.momentum}")  # the README's: the first
+    name = "interfoam_dambreak" + ("" if case.momentum == "linearUpwind" else f"-{case.momentum}")  # the tables': the first
     reference, histories = None, {}
     if a.reference > 0 and not a.quick:
         reference = converged_references(env, a.reference, case)

@@ -429,7 +429,7 @@ def sph_still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0
     bottom wall's load (the repellent reactions) over rho g h times its length, i.e. the
     mean bottom pressure; the particle pressure against rho g (h - z), summed over all
     water and in the lowest row alone (row-to-row density noise next to a repellent wall:
-    reported, see README); the largest |eta| in the last 10 records; escapes."""
+    reported, see docs/validation.md, "In brief"); the largest |eta| in the last 10 records; escapes."""
     from .sph.forces import pressure
 
     scene = tank(length, depth, height=0.2, gauges=(0.5 * length,))

@@ -380,7 +380,7 @@ def test_density_diffusion_drains_the_film_under_the_case_iii_box():
     below dp well before the paper scheme's fastest member (0.879 s; delta-SPH's five:
     0.647-0.665 s). A member the ensemble did not have (t_end 0.9: another domain, so other
     round-off); the other claims of the dynamic-box test hold too. A claim of the coarse
-    spacing only: at the paper's, delta-SPH's box jams too (9.7 mm, README)."""
+    spacing only: at the paper's, delta-SPH's box jams too (9.7 mm, docs/paper.md)."""
     scene = pj.from_name("L10H18P3")
     solver, plan, params = v.sph_setup(scene, 0.9, "coarse", "float32", density_diffusion=0.1)
     state, obs, _ = run(solver, params, plan, progress=False)
