@@ -72,15 +72,20 @@ def cmd_run(args) -> int:
     from .plots import plot_result, plot_snapshot
     from .simulate import simulate
 
-    scene = _scene(args.case, args.resolution, args.t_end, frames=args.frames)
-    trajectory = None
-    if args.trajectory:
-        if args.solver not in ("sph", "rans"):
-            raise SceneError("--trajectory", args.trajectory, "only with --solver sph or rans")
-        from .trajectory import Trajectory
+    if args.from_file:
+        from .io import read_run
 
-        trajectory = Trajectory.read(args.trajectory)
-    p = plan(scene, args.solver, precision=args.precision, **_switches(args))
+        scene, p, args.solver, trajectory = read_run(args.from_file)
+    else:
+        scene = _scene(args.case, args.resolution, args.t_end, frames=args.frames)
+        trajectory = None
+        if args.trajectory:
+            if args.solver not in ("sph", "rans"):
+                raise SceneError("--trajectory", args.trajectory, "only with --solver sph or rans")
+            from .trajectory import Trajectory
+
+            trajectory = Trajectory.read(args.trajectory)
+        p = plan(scene, args.solver, precision=args.precision, **_switches(args))
     if not args.quiet:
         print(p.describe(), file=sys.stderr)
     out = Path(args.out)
@@ -306,6 +311,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     r.add_argument("--force", action="store_true",
                    help="replace a results file of a different run; --resume without a checkpoint starts from 0")
+    r.add_argument("--from", dest="from_file", metavar="FILE.h5",
+                   help="rerun a results file's run exactly: its scene, plan, solver and prescribed box "
+                        "(the case and the physics flags are then ignored)")
     r.add_argument("--trajectory", metavar="FILE",
                    help="prescribe the box motion (sph, rans) from a time,z CSV or a results file's /body")
     r.add_argument("--bottom", choices=("free-slip", "smooth-wall"),

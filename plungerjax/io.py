@@ -2,13 +2,15 @@
 
 Results layout (names other tools may rely on; every dataset has a `units` attribute):
 
-    /                  attrs: scene (JSON), plan (JSON), solver, version, created
+    /                  attrs: scene (JSON), plan (JSON), solver, version, created,
+                       provenance (JSON: version, git commit, jax, backend, devices, command line)
     /gauges/time       (n_t,)            s
     /gauges/eta        (n_t, n_gauges)   m above the SWL (dam break: above the flume bottom);
                                          attr x: gauge positions [m] from the end wall
     /body/time, /body/z (box bottom above the flume bottom, m), /body/w (m/s),
     /body/forces       (n_t, 4) N/m, attr names = fluid, friction, contact, normal;
                        attr t_stop (s, -1 if the box never stopped)
+    /body/trajectory/time, /z   the table a prescribed box followed (s, m), when it did
     /diagnostics/time, /diagnostics/water_volume (m^2 per unit width), /diagnostics/<name>
         (grid: enclosed_air, m^2 per unit width, the air the water has closed off)
     /fields/time       (n_snap,) s and /fields/<name> (n_snap, ...) snapshots
@@ -38,6 +40,7 @@ import numpy as np
 
 from .errors import RecordError, SceneError
 from .plan import Plan
+from .provenance import provenance
 from .scenefile import scene_from_dict, scene_to_dict
 from .solver import FORCE_NAMES
 
@@ -130,11 +133,16 @@ def _dataset(group, name, data, units):
     return ds
 
 
-def write_result(result: Result, path: str | os.PathLike) -> Path:
-    """Write `result` to `path` (HDF5, atomically); returns the path."""
+def write_result(result: Result, path: str | os.PathLike, trajectory=None) -> Path:
+    """Write `result` to `path` (HDF5, atomically); returns the path. trajectory: the
+    table a prescribed box followed (trajectory.Trajectory), kept in the file."""
     path = Path(path)
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         write_result_into(f, result)
+        if trajectory is not None:
+            t = f.create_group("body/trajectory")
+            _dataset(t, "time", trajectory.time, "s")
+            _dataset(t, "z", trajectory.z, "m")
     return path
 
 
@@ -145,6 +153,7 @@ def write_result_into(f, result: Result) -> None:
     f.attrs["plan"] = json.dumps(result.plan.to_dict())
     f.attrs["solver"] = result.solver
     f.attrs["version"] = result.version
+    f.attrs["provenance"] = json.dumps(provenance())
     f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
     f.attrs["gauge_origin"] = "x from the end wall the box slides on (assumed; the paper does not say)"
     g = f.create_group("gauges")
@@ -201,6 +210,24 @@ def _results_file(path):
         f.close()
         raise RecordError(path, "an HDF5 file, but not a plungerjax results file (no scene, plan or gauges)")
     return f
+
+
+def read_run(path: str | os.PathLike):
+    """What a results file's run was made of, to run it again: (scene, plan, solver,
+    trajectory or None)."""
+    from .trajectory import Trajectory
+
+    with _results_file(path) as f:
+        if "sweep" in f:
+            raise RecordError(path, "a sweep's results file: one run is rerun from one run's file")
+        scene = scene_from_dict(json.loads(f.attrs["scene"]))
+        plan = Plan.from_dict(json.loads(f.attrs["plan"]))
+        solver = str(f.attrs["solver"])
+        table = f["body"].get("trajectory")
+        if plan.box_motion == "prescribed" and table is None:
+            raise RecordError(path, "its box was prescribed, but the file predates keeping the trajectory")
+        trajectory = None if table is None else Trajectory.from_arrays(table["time"][()], table["z"][()], str(path))
+    return scene, plan, solver, trajectory
 
 
 def read_result(path: str | os.PathLike) -> Result:

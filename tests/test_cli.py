@@ -162,3 +162,46 @@ def test_sweeps_of_both_solvers_overlaid_from_the_command_line(tmp_path, capsys)
     assert main(["figures", *files, "--out", str(out)]) == 0
     assert "short-sweep.png" in capsys.readouterr().out
     assert (out / "short-sweep.png").stat().st_size > 10_000
+
+
+def test_a_results_file_says_what_made_it_and_reruns_itself(tmp_path, capsys):
+    """Provenance (provenance.py) in every results file; `run --from` reruns a file's run
+    exactly (same scene, plan, solver and prescribed table: the same records); the table a
+    prescribed box followed is kept in the file."""
+    import json
+
+    import h5py
+
+    table = tmp_path / "fall.csv"
+    table.write_text("time,z\n0,0.13\n0.1,0.10\n0.3,0.05\n")
+    out, again = tmp_path / "out", tmp_path / "again"
+    assert main(["run", "L10H10P3", "--solver", "rans", "--resolution", "coarse", "--t-end", "0.05",
+                 "--trajectory", str(table), "--precision", "float64", "--out", str(out), "--quiet"]) == 0
+    h5 = out / "L10H10P3-rans.h5"
+    with h5py.File(h5) as f:
+        made = json.loads(f.attrs["provenance"])
+        assert np.allclose(f["body/trajectory/z"][()], [0.13, 0.10, 0.05])
+    assert {"plungerjax", "commit", "jax", "jaxlib", "backend", "devices", "command"} <= set(made)
+    assert made["backend"] == "cpu" and made["command"]
+    assert main(["run", "--from", str(h5), "--out", str(again), "--quiet"]) == 0
+    first, second = read_result(h5), read_result(again / "L10H10P3-rans.h5")
+    assert second.plan == first.plan and second.plan.box_motion == "prescribed"
+    assert np.array_equal(np.asarray(second.gauges.eta), np.asarray(first.gauges.eta))
+    assert np.array_equal(np.asarray(second.body.z), np.asarray(first.body.z))
+
+
+def test_the_commit_is_read_from_the_checkout_with_its_dirty_flag(tmp_path):
+    from plungerjax.provenance import git_commit
+
+    def git(*a):
+        subprocess.run(["git", "-C", str(tmp_path), *a], check=True, capture_output=True)
+
+    assert git_commit(tmp_path) is None  # not a checkout (e.g. an installed package)
+    git("init", "-q")
+    (tmp_path / "f.txt").write_text("one")
+    git("add", "f.txt")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "one")
+    head = git_commit(tmp_path)
+    assert len(head) == 40 and all(c in "0123456789abcdef" for c in head)
+    (tmp_path / "f.txt").write_text("two")
+    assert git_commit(tmp_path) == head + "+dirty"
