@@ -15,6 +15,11 @@ Results layout (names other tools may rely on; every dataset has a `units` attri
         (grid: enclosed_air, m^2 per unit width, the air the water has closed off)
     /fields/time       (n_snap,) s and /fields/<name> (n_snap, ...) snapshots
 
+Every group is a labelled dataset for netCDF tools (`label_dimensions`: dimension scales
+for time, gauge x, force names, cell centres x_centre / z_centre or the particle index of
+snapshots, and a root `member` for sweeps; `long_name` and `units` on every dataset;
+Conventions CF-1.8): `xarray.open_dataset(path, engine="h5netcdf", group="gauges")`.
+
 Every file is written to a temporary name in the same folder and renamed when complete,
 so a crash never leaves a truncated file under the final name.
 
@@ -45,7 +50,25 @@ from .scenefile import scene_from_dict, scene_to_dict
 from .solver import FORCE_NAMES
 
 UNITS = {"time": "s", "eta": "m", "z": "m", "w": "m s^-1", "forces": "N m^-1", "water_volume": "m^2",
-         "t_stop": "s", "x": "m", "enclosed_air": "m^2"}
+         "t_stop": "s", "x": "m", "enclosed_air": "m^2", "max_speed": "m s^-1", "outflow_volume": "m^2",
+         "clipped_volume": "m^2"}
+FIELD_COORDINATES = ("time", "x_centre", "z_centre", "particle")  # /fields datasets that are not snapshots
+LONG_NAMES = {
+    ("gauges", "time"): "time", ("gauges", "x"): "gauge position from the end wall",
+    ("gauges", "eta"): "free-surface elevation above the still-water level",
+    ("body", "time"): "time", ("body", "z"): "box bottom above the flume bottom", ("body", "w"): "box velocity (up)",
+    ("body", "forces"): "forces on the box per unit width", ("body", "force"): "force component",
+    ("diagnostics", "time"): "time", ("diagnostics", "water_volume"): "water volume per unit width",
+    ("diagnostics", "enclosed_air"): "air enclosed by the water per unit width",
+    ("diagnostics", "outflow_volume"): "water out through the outlet per unit width",
+    ("diagnostics", "clipped_volume"): "VOF fraction clipped to [0, 1], per unit width",
+    ("diagnostics", "max_speed"): "largest flow speed", ("diagnostics", "cfl"): "CFL number per VOF sweep",
+    ("fields", "time"): "time of the snapshot", ("fields", "x_centre"): "cell centre x",
+    ("fields", "z_centre"): "cell centre z", ("fields", "particle"): "water particle (initial order)",
+    ("fields", "x"): "particle x", ("fields", "z"): "particle z", ("fields", "F"): "water fraction of the cell",
+    ("fields", "p"): "pressure", ("fields", "u"): "horizontal velocity", ("fields", "w"): "vertical velocity",
+    ("fields", "k"): "turbulent kinetic energy", ("fields", "eps"): "its dissipation rate",
+}  # the rest: their name
 FIELD_UNITS = {"F": "1", "p": "Pa", "u": "m s^-1", "w": "m s^-1", "k": "m^2 s^-2", "eps": "m^2 s^-3",
                "x": "m", "z": "m"}
 
@@ -174,6 +197,65 @@ def write_result_into(f, result: Result) -> None:
     _dataset(fl, "time", result.field_time, "s")
     for name, v in result.fields.items():
         _dataset(fl, name, v, FIELD_UNITS.get(name, "1"))
+    label_dimensions(f, result)
+
+
+def label_dimensions(f, result: Result) -> None:
+    """netCDF-style dimension scales, coordinates and long names (xarray and netCDF tools
+    read the groups as labelled datasets): time in each group, gauge x, force names, cell
+    centres or particle index for snapshots, and `member` (at the root) for a sweep."""
+    f.attrs["Conventions"] = "CF-1.8"
+    eta = f["gauges/eta"]
+    member = ("member",) if eta.ndim == 3 else ()
+    if member:
+        f.create_dataset("member", data=np.arange(eta.shape[0])).attrs["long_name"] = "sweep member"
+    _dataset(f["gauges"], "x", np.asarray(result.gauges.x), "m")
+    f["body"].create_dataset("force", data=list(FORCE_NAMES), dtype=h5py.string_dtype())
+    _attach(f, "gauges/eta", (*member, "gauges/time", "gauges/x"))
+    for name in ("z", "w"):
+        _attach(f, f"body/{name}", (*member, "body/time"))
+    _attach(f, "body/forces", (*member, "body/time", "body/force"))
+    for name, ds in f["diagnostics"].items():
+        if name != "time":
+            _attach(f, f"diagnostics/{name}", (*member, "diagnostics/time")[-ds.ndim:])
+    _label_fields(f, result, member)
+    for group in ("gauges", "body", "diagnostics", "fields"):
+        for name, ds in f[group].items():
+            if isinstance(ds, h5py.Dataset):
+                ds.attrs["long_name"] = LONG_NAMES.get((group, name), name)
+
+
+def _label_fields(f, result: Result, member) -> None:
+    """Snapshot dims: (time, x, z) on the grid's cell centres, (time, particle) for SPH."""
+    fl, p = f["fields"], result.plan
+    fl["time"].make_scale("time")
+    names = [n for n in fl if n not in ("time", "x", "z", "particle")]
+    if not names or member:
+        return
+    shape = fl[names[0]].shape
+    if len(shape) == 3 and p.nx and shape[1:] == (p.nx, p.nz):  # grid fields on cell centres
+        fl.create_dataset("x_centre", data=(np.arange(p.nx) + 0.5) * p.dx).attrs["units"] = "m"
+        fl.create_dataset("z_centre", data=(np.arange(p.nz) + 0.5) * p.dz).attrs["units"] = "m"
+        dims = ("fields/time", "fields/x_centre", "fields/z_centre")
+    elif len(shape) == 2:  # particles (SPH): x and z are fields of their own
+        fl.create_dataset("particle", data=np.arange(shape[1]))
+        dims = ("fields/time", "fields/particle")
+    else:
+        return
+    for name in names:
+        if fl[name].shape == shape:
+            _attach(f, f"fields/{name}", dims)
+
+
+def _attach(f, path: str, dims: tuple[str, ...]) -> None:
+    """Make each of `dims` a dimension scale (named by its last path part) and attach it to
+    the dataset at `path`, axis by axis."""
+    ds = f[path]
+    for axis, dim in enumerate(dims):
+        scale = f[dim]
+        if not scale.is_scale:
+            scale.make_scale(dim.rsplit("/", 1)[-1])
+        ds.dims[axis].attach_scale(scale)
 
 
 def run_differences(path: str | os.PathLike, scene, plan: Plan, solver: str) -> list[str]:
@@ -245,7 +327,7 @@ def read_result(path: str | os.PathLike) -> Result:
         extra = {k: arr(d[k]) for k in d if k not in ("time", "water_volume")}
         diag = Diagnostics(time=arr(d["time"]), water_volume=arr(d["water_volume"]), extra=extra)
         fl = f["fields"]
-        fields = {k: arr(fl[k]) for k in fl if k != "time"}
+        fields = {k: arr(fl[k]) for k in fl if k not in FIELD_COORDINATES}
         return Result(gauges=gauges, body=body, diagnostics=diag, fields=fields, field_time=arr(fl["time"]),
                       scene=scene, plan=plan, solver=str(f.attrs["solver"]), version=str(f.attrs["version"]))
 

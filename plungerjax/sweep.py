@@ -373,6 +373,8 @@ def write_sweep(sweep_result: SweepResult, path) -> Path:
             g.create_dataset("label", data=list(sweep_result.labels), dtype=h5py.string_dtype())
         g.create_dataset("failed", data=[sweep_result.failed.get(i, "") for i in range(sweep_result.n)],
                          dtype=h5py.string_dtype())
+        for ds in g.values():  # one value per member (io.label_dimensions' root `member`)
+            ds.dims[0].attach_scale(f["member"])
     return path
 
 

@@ -117,3 +117,29 @@ def test_hdf5_that_is_not_a_results_file(tmp_path):
         f["a"] = np.zeros(3)
     with pytest.raises(RecordError, match="not a results file"):
         read_records(p)
+
+
+def test_results_files_open_as_labelled_datasets_in_xarray(tmp_path):
+    """Dimension scales (io.label_dimensions): xarray (h5netcdf) reads each group with its
+    coordinates, no phony dimensions; gauge x is a coordinate; units and long names ride
+    along; a sweep's series carry a `member` dimension."""
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    import plungerjax as pj
+    from plungerjax.sweep import sweep
+
+    scene = pj.from_name("L10H10P3")
+    plan = pj.plan(scene, "hydrostatic", resolution="coarse", t_end=0.2)
+    path = pj.write_result(pj.simulate(scene, "hydrostatic", plan=plan), tmp_path / "one.h5")
+    gauges = xr.open_dataset(path, engine="h5netcdf", group="gauges")
+    assert gauges["eta"].dims == ("time", "x") and np.allclose(gauges["x"], [0.40, 0.85])
+    assert gauges["eta"].attrs["units"] == "m" and "elevation" in gauges["eta"].attrs["long_name"]
+    body = xr.open_dataset(path, engine="h5netcdf", group="body")
+    assert body["forces"].dims == ("time", "force") and list(body["force"].values) == ["fluid", "friction",
+                                                                                        "contact", "normal"]
+    for group in ("diagnostics", "fields"):
+        assert not [d for d in xr.open_dataset(path, engine="h5netcdf", group=group).sizes if "phony" in d]
+    sw = sweep(scene, "hydrostatic", resolution="coarse", t_end=0.2, start=[0.01, 0.03], progress=False,
+               out=tmp_path)
+    many = xr.open_dataset(tmp_path / "L10H10P3-hydrostatic-sweep.h5", engine="h5netcdf", group="body")
+    assert many["z"].dims == ("member", "time") and sw.n == 2
