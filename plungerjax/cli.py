@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import dataclasses
 import sys
 from pathlib import Path
@@ -280,6 +281,9 @@ def parser() -> argparse.ArgumentParser:
     from . import __version__
 
     ap.add_argument("--version", action="version", version=f"plungerjax {__version__}")
+    ap.add_argument("--log-level", choices=("DEBUG", "INFO", "WARNING", "ERROR"), default="WARNING",
+                    help="the plungerjax logger's level on stderr (INFO: the plan; DEBUG: chunk times, guard "
+                         "margins, progress)")
     sub = ap.add_subparsers(dest="command", required=True)
     case_help = "a test name (e.g. L10H18P3), a case (I, II, III) or a scene file (.toml)"
 
@@ -397,6 +401,8 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    logging.basicConfig(format="%(asctime)s %(name)s %(levelname)s: %(message)s")
+    logging.getLogger("plungerjax").setLevel(args.log_level)
     try:
         return args.func(args)
     except SolverNotAvailable as e:

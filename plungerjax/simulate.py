@@ -22,6 +22,7 @@ when it is being traced (under grad, vmap or jit), and returns a `Result` either
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import sys
@@ -35,7 +36,7 @@ import numpy as np
 from jax import lax
 
 from .errors import SimulationDiverged
-from .progress import ProgressBar
+from .progress import LOG, ProgressBar
 
 
 def _advance(solver, state, params, n_steps: int):
@@ -237,6 +238,9 @@ def check_guards(finite, values, limits, plan, offset: int = 0) -> None:
         bad.append(np.flatnonzero(~(v <= limits[name])))
     first = min((b[0] for b in bad if b.size), default=None)
     if first is None:
+        if LOG.isEnabledFor(logging.DEBUG):
+            margins = ", ".join(f"{name} {float(np.max(v)):.3g} / {limits[name]:.3g}" for name, v in values.items())
+            LOG.debug("guards, largest of the chunk / limit: %s", margins)
         return
     k = offset + int(first)
     step, t = k * plan.steps_per_output, k * plan.output_dt
@@ -277,14 +281,18 @@ def run(solver, params, plan, *, progress=None, checkpoint_path=None, checkpoint
     if resume and checkpoint_path is not None and Path(checkpoint_path).exists():
         state, obs_parts, snapshots, start_chunk = load_checkpoint(checkpoint_path, state, obs_parts[0], plan)
     chunk = _chunk_fn(solver, plan.chunk_outputs, plan.steps_per_output)
+    LOG.info("%s", plan.describe())
     bar = ProgressBar(plan.t_end, enabled=progress)
     done = sum(lengths[:start_chunk])
     bar.update(done * plan.output_dt)
     try:
         for i in range(start_chunk, len(lengths)):
             n = lengths[i]
+            t_chunk = _time.perf_counter()
             state, out = chunk(state, params, n)
             obs, (finite, values) = jax.tree_util.tree_map(lambda a, n=n: np.asarray(a)[:n], out)
+            LOG.debug("chunk %d of %d: %d outputs in %.2f s%s", i + 1, len(lengths), n, _time.perf_counter() - t_chunk,
+                      " (compiling included)" if i == start_chunk else "")
             check_guards(finite, values, limits, plan, offset=done + 1)
             obs_parts.append(obs)
             done += n

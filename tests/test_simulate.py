@@ -193,8 +193,27 @@ def test_progress_bar_draws_on_a_terminal():
     bar.close()
     assert "50.0%" in out.getvalue() and "t = 1.000/2.000 s" in out.getvalue()
     quiet = _io.StringIO()
-    ProgressBar(2.0, stream=quiet).update(1.0)
+    ProgressBar(2.0, stream=quiet, enabled=False).update(1.0)
     assert quiet.getvalue() == ""
+
+
+def test_progress_where_there_is_no_terminal_is_a_line_every_few_seconds(monkeypatch):
+    """A notebook cell or a batch log (no TTY) gets a line at most every `line_every`
+    seconds and at the end; "compiling" until the first chunk is done; the ETA is the
+    rate after it (the compile left out). The clock is driven by hand."""
+    import plungerjax.progress as progress
+
+    clock = iter([0.0, 0.0, 30.0, 31.0, 32.0, 40.0, 50.0])  # construction, then one reading per update
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: next(clock))
+    log = _io.StringIO()
+    bar = ProgressBar(4.0, stream=log, line_every=5.0)
+    for t in (0.0, 1.0, 1.1, 1.2, 2.0, 4.0):  # start; first chunk (30 s: compiling); ...
+        bar.update(t)
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 4  # t = 0, 1 (30 s), 2 (40 s), 4 (the end); 1.1 and 1.2 within 5 s of a line
+    assert "compiling" in lines[0] and "compiling" not in lines[1]
+    assert "eta   20.0 s" in lines[2]  # after the compile: 1 simulated s in 10 s, 2 s left
+    assert lines[-1].startswith("100.0%")
 
 
 def test_both_solvers_read_a_dam_breaks_gauges_from_the_flume_bottom():
