@@ -52,7 +52,7 @@ from .solver import FORCE_NAMES
 UNITS = {"time": "s", "eta": "m", "z": "m", "w": "m s^-1", "forces": "N m^-1", "water_volume": "m^2",
          "t_stop": "s", "x": "m", "enclosed_air": "m^2", "max_speed": "m s^-1", "outflow_volume": "m^2",
          "clipped_volume": "m^2"}
-FIELD_COORDINATES = ("time", "x_centre", "z_centre", "particle")  # /fields datasets that are not snapshots
+FIELD_COORDINATES = ("time", "x_centre", "z_centre", "particle", "corners", "corner", "axis")  # /fields datasets that are not snapshots
 LONG_NAMES = {
     ("gauges", "time"): "time", ("gauges", "x"): "gauge position from the end wall",
     ("gauges", "eta"): "free-surface elevation above the still-water level",
@@ -64,7 +64,7 @@ LONG_NAMES = {
     ("diagnostics", "clipped_volume"): "VOF fraction clipped to [0, 1], per unit width",
     ("diagnostics", "max_speed"): "largest flow speed", ("diagnostics", "cfl"): "CFL number per VOF sweep",
     ("fields", "time"): "time of the snapshot", ("fields", "x_centre"): "cell centre x",
-    ("fields", "z_centre"): "cell centre z", ("fields", "particle"): "water particle (initial order)",
+    ("fields", "z_centre"): "cell centre z", ("fields", "corners"): "cell corner (x, z)", ("fields", "particle"): "water particle (initial order)",
     ("fields", "x"): "particle x", ("fields", "z"): "particle z", ("fields", "F"): "water fraction of the cell",
     ("fields", "p"): "pressure", ("fields", "u"): "horizontal velocity", ("fields", "w"): "vertical velocity",
     ("fields", "k"): "turbulent kinetic energy", ("fields", "eps"): "its dissipation rate",
@@ -229,13 +229,19 @@ def _label_fields(f, result: Result, member) -> None:
     """Snapshot dims: (time, x, z) on the grid's cell centres, (time, particle) for SPH."""
     fl, p = f["fields"], result.plan
     fl["time"].make_scale("time")
-    names = [n for n in fl if n not in ("time", "x", "z", "particle")]
+    names = [n for n in fl if n not in FIELD_COORDINATES]
     if not names or member:
         return
     shape = fl[names[0]].shape
     if len(shape) == 3 and p.nx and shape[1:] == (p.nx, p.nz):  # grid fields on cell centres
         fl.create_dataset("x_centre", data=(np.arange(p.nx) + 0.5) * p.dx).attrs["units"] = "m"
         fl.create_dataset("z_centre", data=(np.arange(p.nz) + 0.5) * p.dz).attrs["units"] = "m"
+        xc, zc = np.meshgrid(np.arange(p.nx + 1) * p.dx, np.arange(p.nz + 1) * p.dz, indexing="ij")
+        corners = fl.create_dataset("corners", data=np.stack([xc.ravel(), zc.ravel()], axis=1))
+        corners.attrs["units"] = "m"  # (x, z) of each cell corner, z fastest: the XDMF mesh (xdmf.py)
+        fl.create_dataset("corner", data=np.arange(corners.shape[0]))
+        fl.create_dataset("axis", data=["x", "z"], dtype=h5py.string_dtype())
+        _attach(f, "fields/corners", ("fields/corner", "fields/axis"))
         dims = ("fields/time", "fields/x_centre", "fields/z_centre")
     elif len(shape) == 2:  # particles (SPH): x and z are fields of their own
         fl.create_dataset("particle", data=np.arange(shape[1]))

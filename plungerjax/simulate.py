@@ -328,6 +328,7 @@ def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=No
     from; it is removed when the run completes.
     """
     from .io import Result, write_result
+    from .xdmf import write_xdmf
     from .plan import plan as make_plan
     from .solver import get_solver
 
@@ -356,7 +357,7 @@ def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=No
             print(f"{solver}: {plan.n_steps} steps in {_time.perf_counter() - t0:.1f} s", file=sys.stderr)
     result = Result.from_observations(obs, scene, plan, solver, snapshots)
     if out is not None:
-        write_result(result, Path(out) / f"{scene.name}-{solver}.h5", trajectory=trajectory)
+        write_xdmf(write_result(result, Path(out) / f"{scene.name}-{solver}.h5", trajectory=trajectory))
         if ckpt is not None:
             ckpt.unlink(missing_ok=True)
     return result

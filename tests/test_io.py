@@ -143,3 +143,50 @@ def test_results_files_open_as_labelled_datasets_in_xarray(tmp_path):
                out=tmp_path)
     many = xr.open_dataset(tmp_path / "L10H10P3-hydrostatic-sweep.h5", engine="h5netcdf", group="body")
     assert many["z"].dims == ("member", "time") and sw.n == 2
+
+
+@pytest.mark.parametrize("solver", ["rans", "sph"])
+def test_the_xdmf_sidecar_names_arrays_that_exist_with_the_shapes_it_declares(tmp_path, solver):
+    """ParaView's reader takes the .xdmf beside a results file (xdmf.py): it must parse, each
+    HDF reference must exist with the dimensions declared, each hyperslab must select one
+    snapshot inside its dataset with the declared shape, the mesh must have as many cells
+    (grid) or points (SPH) as each attribute has values, and the times must be the file's."""
+    import xml.etree.ElementTree as ET
+
+    import plungerjax as pj
+    from plungerjax.simulate import simulate
+
+    scene = pj.from_name("L10H10P3").replace(
+        run=pj.RunSettings(t_end=0.04, resolution="coarse", snapshots=(0.02, 0.04), precision="float32"))
+    simulate(scene, solver, progress=False, out=tmp_path)
+    h5 = tmp_path / f"L10H10P3-{solver}.h5"
+    root = ET.parse(h5.with_suffix(".xdmf")).getroot()
+    grids = root.findall("./Domain/Grid/Grid")
+    with h5py.File(h5) as f:
+        assert [float(g.find("Time").get("Value")) for g in grids] == pytest.approx(list(f["fields/time"][()]))
+        for g in grids:
+            topo = g.find("Topology")
+            if solver == "rans":
+                n1, n2 = (int(d) for d in topo.get("Dimensions").split())
+                size = (n1 - 1) * (n2 - 1)
+            else:
+                size = int(topo.get("NumberOfElements"))
+            for item in g.iter("DataItem"):
+                if item.get("Format") == "HDF":
+                    file, dataset = item.text.split(":")
+                    assert file == h5.name and dataset in f
+                    assert tuple(int(d) for d in item.get("Dimensions").split()) == f[dataset].shape
+                    assert int(item.get("Precision")) == f[dataset].dtype.itemsize
+            for slab in g.iter("DataItem"):
+                if slab.get("ItemType") != "HyperSlab":
+                    continue
+                select, data = list(slab)
+                start, stride, count = np.array(select.text.split(), int).reshape(3, -1)
+                full = f[data.text.split(":")[1]].shape
+                assert np.all(start + (count - 1) * stride < full) and count[0] == 1
+                assert tuple(count[1:]) == tuple(int(d) for d in slab.get("Dimensions").split())
+            for attribute in g.findall("Attribute"):
+                declared = [int(d) for d in attribute.find("DataItem").get("Dimensions").split()]
+                assert int(np.prod(declared)) == size, attribute.get("Name")
+            assert {a.get("Name") for a in g.findall("Attribute")} >= ({"F", "p", "u", "w"} if solver == "rans"
+                                                                     else {"u", "w", "p"})
