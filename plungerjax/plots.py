@@ -1,10 +1,18 @@
-"""Figures made from a results file (never from live state)."""
+"""Figures made from a results file (never from live state).
+
+Each figure is a matplotlib Figure on its own canvas, written to a PNG: matplotlib's
+backend and pyplot's state are never touched (`_Figures`), so a notebook keeps its inline
+display. Labels say the spacing of a run in words ("paper grid (dx 5 mm, dz 2.5 mm)"), and
+the gauge comparison draws the paper's reported heights where it gives them.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+
+from .paper import PAPER
 
 
 def plot_result(result, path) -> Path:
@@ -25,20 +33,17 @@ def plot_result(result, path) -> Path:
     ax_g.set_xlabel("time since release [s]")
     ax_g.set_ylabel(r"$\eta$ above SWL [cm]")
     ax_g.legend(loc="upper right", fontsize=8)
-    fig.suptitle(f"{result.scene.name}: {result.solver} solver, {result.plan.resolution} resolution")
+    fig.suptitle(f"{result.scene.name}: {result.solver} solver, {resolution_text(result.plan)}")
     return _save(fig, path)
 
 
 def _save(fig, path) -> Path:
-    """Write a figure as PNG atomically and close it."""
-    import matplotlib.pyplot as plt
-
+    """Write a figure as PNG atomically."""
     from .io import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
     return path
 
 
@@ -143,17 +148,40 @@ SURFACE_TIME = 0.32  # [s] the paper's free-surface snapshots (Figs. 2a, 6a, 10a
 FLOW_WINDOW = 0.6  # [m] the figures show the flume up to this distance from the end wall
 
 
+class _Figures:
+    """Backend-free figures: a matplotlib Figure on its own Agg canvas. Plotting never calls
+    matplotlib.use nor touches pyplot's state, so a notebook keeps its inline display."""
+
+    @staticmethod
+    def subplots(*args, figsize=None, constrained_layout=False, dpi=None, **kw):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize, dpi=dpi, layout="constrained" if constrained_layout else None)
+        FigureCanvasAgg(fig)
+        return fig, fig.subplots(*args, **kw)
+
+    @staticmethod
+    def close(fig) -> None:  # nothing to release: pyplot never knew the figure
+        pass
+
+
 def _pyplot():
-    import matplotlib
+    return _Figures
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    return plt
+def resolution_text(plan) -> str:
+    """The spacing a run used, in words a reader cannot take for the paper's result:
+    'paper grid (dx 5 mm, dz 2.5 mm)', 'coarse particles (dp 8 mm)'."""
+    if plan.solver == "sph":
+        return f"{plan.resolution} particles (dp {plan.dp * 1e3:.3g} mm)"
+    if plan.dx:
+        return f"{plan.resolution} grid (dx {plan.dx * 1e3:.3g} mm, dz {plan.dz * 1e3:.3g} mm)"
+    return plan.resolution
 
 
 def _label(result) -> str:
-    return f"{MODEL_NAMES.get(result.solver, result.solver)}, {result.plan.resolution}"
+    return f"{MODEL_NAMES.get(result.solver, result.solver)}, {resolution_text(result.plan)}"
 
 
 def _box_bottom(result, t: float) -> float:
@@ -222,6 +250,10 @@ def plot_gauge_comparison(results, path) -> Path:
             t, eta = np.asarray(r.gauges.time), np.asarray(r.gauges.eta[:, g])
             H, _, _ = leading_wave(t, eta, r.scene.water.depth)
             ax.plot(t, 100 * eta, label=f"{_label(r)}: H/h = {H:.2f}", **MODEL_STYLE.get(r.solver, {}))
+        reported = PAPER.get(results[0].scene.name, {}).get("H_over_h", {}).get(round(float(x), 2))
+        if reported is not None:  # the paper's leading-wave height, as its crest level
+            ax.axhline(100 * reported * results[0].scene.water.depth, color="k", ls=":", lw=1,
+                       label=f"paper (Yim et al. 2008): H/h = {reported:.2f}")
         ax.axhline(0, color="0.6", lw=0.6)
         ax.set_ylabel(r"$\eta$ [cm]")
         ax.set_title(f"x = {x:.2f} m", fontsize=9, loc="left")

@@ -102,3 +102,26 @@ def test_grid_face_forces_balance_the_solvers_fluid_force_and_figures_are_writte
     assert numbers[0]["solver"] == "rans" and numbers[0]["gauges"]["0.4"]["arrival_time"] > 0
     assert main(["figures", str(tmp_path / "missing.h5")]) == 1
     assert "FILE" in capsys.readouterr().err
+
+
+def test_figures_leave_the_backend_alone_and_cannot_be_misread(tmp_path):
+    """Plotting never switches matplotlib's backend (a notebook keeps its inline display);
+    a label names the spacing in words, not a bare preset a reader could take for the
+    paper's result; the gauge comparison draws the paper's reported heights."""
+    import matplotlib
+
+    import plungerjax as pj
+    from plungerjax import plots
+
+    before = matplotlib.get_backend()
+    scene = pj.from_name("L10H10P3")
+    result = pj.simulate(scene, "hydrostatic", plan=pj.plan(scene, "hydrostatic", resolution="coarse", t_end=0.2),
+                         progress=False)
+    fig_path = plots.plot_gauge_comparison([result], tmp_path / "g.png")
+    assert fig_path.stat().st_size > 10_000 and matplotlib.get_backend() == before
+    assert plots.resolution_text(pj.plan(scene, "rans", resolution="paper")) == "paper grid (dx 5 mm, dz 2.5 mm)"
+    assert plots.resolution_text(pj.plan(scene, "sph", resolution="paper")) == "paper particles (dp 4 mm)"
+    import matplotlib.pyplot as plt
+
+    fig, axs = plots._pyplot().subplots(1, 1)
+    assert fig not in map(plt.figure, plt.get_fignums())  # pyplot never knew the figure
