@@ -190,3 +190,26 @@ def test_the_xdmf_sidecar_names_arrays_that_exist_with_the_shapes_it_declares(tm
                 assert int(np.prod(declared)) == size, attribute.get("Name")
             assert {a.get("Name") for a in g.findall("Attribute")} >= ({"F", "p", "u", "w"} if solver == "rans"
                                                                      else {"u", "w", "p"})
+
+
+def test_vtk_reads_the_xdmf_sidecar_as_paraview_would(tmp_path):
+    """VTK's XDMF reader (ParaView's; the `vtk` wheel, not a test dependency: skipped
+    without it) reads the grid's snapshots as a structured grid of the domain with F on its
+    cells, at the file's times."""
+    vtk = pytest.importorskip("vtkmodules.all")
+    import plungerjax as pj
+    from plungerjax.simulate import simulate
+
+    scene = pj.from_name("L10H10P3").replace(run=pj.RunSettings(t_end=0.02, resolution="coarse", snapshots=(0.02,)))
+    simulate(scene, "rans", progress=False, out=tmp_path)
+    reader = vtk.vtkXdmfReader()
+    reader.SetFileName(str(tmp_path / "L10H10P3-rans.xdmf"))
+    reader.UpdateInformation()
+    times = reader.GetOutputInformation(0).Get(vtk.vtkStreamingDemandDrivenPipeline.TIME_STEPS())
+    assert times == pytest.approx((0.02,))
+    reader.UpdateTimeStep(times[-1])
+    grid = reader.GetOutputDataObject(0)
+    plan = read_result(tmp_path / "L10H10P3-rans.h5").plan
+    assert grid.GetNumberOfCells() == plan.nx * plan.nz
+    assert grid.GetBounds()[:4] == pytest.approx((0, plan.length, 0, plan.height))
+    assert grid.GetCellData().GetArray("F").GetRange() == pytest.approx((0.0, 1.0))
