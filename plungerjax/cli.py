@@ -265,13 +265,16 @@ def cmd_bench(args) -> int:
 
 
 def cmd_export(args) -> int:
-    from .io import read_result, write_gauges_csv
+    from .io import read_result, write_body_csv, write_forces_csv, write_gauges_csv
 
-    result = read_result(args.file)
-    if args.gauges_csv is None:
-        print("nothing to export: give --gauges-csv OUT.csv", file=sys.stderr)
+    writers = [(args.gauges_csv, write_gauges_csv), (args.body_csv, write_body_csv), (args.forces_csv, write_forces_csv)]
+    if not any(out for out, _ in writers):
+        print("nothing to export: give --gauges-csv, --body-csv or --forces-csv OUT.csv", file=sys.stderr)
         return 2
-    print(f"wrote {write_gauges_csv(result, args.gauges_csv, member=args.member)}")
+    result = read_result(args.file)
+    for out, write in writers:
+        if out:
+            print(f"wrote {write(result, out, member=args.member)}")
     return 0
 
 
@@ -394,6 +397,8 @@ def parser() -> argparse.ArgumentParser:
     e = sub.add_parser("export", help="export a results file")
     e.add_argument("file", help="a results file (.h5)")
     e.add_argument("--gauges-csv", metavar="OUT.csv", help="write the gauges in the record format")
+    e.add_argument("--body-csv", metavar="OUT.csv", help="write the box's record, time,z,w (a --trajectory file)")
+    e.add_argument("--forces-csv", metavar="OUT.csv", help="write the forces on the box, time,fluid,friction,contact,normal")
     e.add_argument("--member", type=int, metavar="N", help="a sweep's file: the member to export (0-based)")
     e.set_defaults(func=cmd_export)
     return ap

@@ -473,22 +473,47 @@ def read_records(path: str | os.PathLike, gauges_x=None) -> Records:
 def write_gauges_csv(result: Result, path: str | os.PathLike, member: int | None = None) -> Path:
     """The gauges of a result in the record format (atomically); of a sweep's result, those
     of member `member` (required there: a record holds one run)."""
-    path = Path(path)
     x = np.asarray(result.gauges.x)
-    header = "time," + ",".join(f"{v:g}" for v in x)
-    eta = np.asarray(result.gauges.eta)
-    n = eta.shape[0] if eta.ndim == 3 else None
-    if n is None and member is not None:
-        raise SceneError("--member", member, "only for a sweep's results file (this one holds one run)")
-    if n is not None:
-        if member is None or not 0 <= member < n:
-            raise SceneError("--member", member, f"a member index 0 ... {n - 1} (a sweep's file: one member a record)")
-        eta = eta[member]
+    eta = _one_member(np.asarray(result.gauges.eta), 2, member)
     data = np.column_stack([np.asarray(result.gauges.time), eta])
+    return _write_csv(path, result, "time," + ",".join(f"{v:g}" for v in x), data, "# units: m")
+
+
+def write_body_csv(result: Result, path: str | os.PathLike, member: int | None = None) -> Path:
+    """The box's record, `time,z,w` (s, m, m/s; z the bottom above the flume bottom): the
+    `--trajectory` format, so another run can be driven along it."""
+    z = _one_member(np.asarray(result.body.z), 1, member)
+    w = _one_member(np.asarray(result.body.w), 1, member)
+    return _write_csv(path, result, "time,z,w", np.column_stack([np.asarray(result.body.time), z, w]),
+                      "# units: s, m, m/s")
+
+
+def write_forces_csv(result: Result, path: str | os.PathLike, member: int | None = None) -> Path:
+    """The forces on the box per unit width, `time,fluid,friction,contact,normal` (N/m)."""
+    forces = _one_member(np.asarray(result.body.forces), 2, member)
+    return _write_csv(path, result, "time," + ",".join(FORCE_NAMES),
+                      np.column_stack([np.asarray(result.body.time), forces]), "# units: s, N/m")
+
+
+def _one_member(series: np.ndarray, ndim: int, member: int | None) -> np.ndarray:
+    """A series of one run (`ndim` dimensions): a sweep's carries a leading member axis,
+    from which `member` is taken (required there, refused for one run)."""
+    if series.ndim == ndim:
+        if member is not None:
+            raise SceneError("--member", member, "only for a sweep's results file (this one holds one run)")
+        return series
+    n = series.shape[0]
+    if member is None or not 0 <= member < n:
+        raise SceneError("--member", member, f"a member index 0 ... {n - 1} (a sweep's file: one member a record)")
+    return series[member]
+
+
+def _write_csv(path, result: Result, header: str, data: np.ndarray, units: str) -> Path:
+    path = Path(path)
     with atomic_path(path) as tmp:
         with open(tmp, "w") as f:
             f.write(f"# plungerjax {result.version}: {result.scene.name}, solver {result.solver}\n")
-            f.write("# units: m\n")
+            f.write(units + "\n")
             f.write(header + "\n")
             np.savetxt(f, data, delimiter=",", fmt="%.9g")
     return path

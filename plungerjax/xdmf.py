@@ -52,13 +52,13 @@ def write_xdmf(path) -> Path | None:
         plan = json.loads(f.attrs["plan"])
         times = f["fields/time"][()]
         shapes = {k: (f[f"fields/{k}"].shape, f[f"fields/{k}"].dtype.itemsize) for k in f["fields"]}
+    particles = plan["solver"] == "sph" and {"x", "z"} <= set(shapes)
+    if not (particles or "corners" in shapes):  # fields on no mesh (the hydrostatic solver's)
+        return None
     name = path.name
     grids = []
     for i, t in enumerate(times):
-        if plan["solver"] == "sph":
-            body = _particles(name, shapes, i)
-        else:
-            body = _cells(name, shapes, plan, i)
+        body = _particles(name, shapes, i) if particles else _cells(name, shapes, plan, i)
         grids.append(f'<Grid Name="t{i}" GridType="Uniform"><Time Value="{float(t):.9g}"/>{body}</Grid>')
     xml = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0"><Domain>'
            f'<Grid Name={quoteattr(path.stem)} GridType="Collection" CollectionType="Temporal">'

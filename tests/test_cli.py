@@ -61,6 +61,16 @@ def test_run_writes_results_and_figure_then_export(tmp_path, capsys):
     csv = tmp_path / "g.csv"
     assert main(["export", str(h5), "--gauges-csv", str(csv)]) == 0
     assert csv.read_text().splitlines()[2] == "time,0.4,0.85"
+    body, forces = tmp_path / "body.csv", tmp_path / "forces.csv"
+    assert main(["export", str(h5), "--body-csv", str(body), "--forces-csv", str(forces)]) == 0
+    from plungerjax.trajectory import Trajectory
+
+    table = Trajectory.read(body)  # the box's record drives another run as it is
+    assert np.allclose(np.asarray(table.z), np.asarray(r.body.z), rtol=0, atol=1e-9)
+    assert forces.read_text().splitlines()[2] == "time,fluid,friction,contact,normal"
+    assert np.allclose(np.loadtxt(forces, delimiter=",", comments="#", skiprows=3)[:, 1:], np.asarray(r.body.forces),
+                       rtol=1e-6, atol=1e-6)
+    assert main(["export", str(h5)]) == 2  # nothing asked
 
 
 def test_a_run_never_silently_replaces_another_runs_results(tmp_path, capsys):
