@@ -80,12 +80,13 @@ def cmd_run(args) -> int:
     else:
         scene = _scene(args.case, args.resolution, args.t_end, frames=args.frames)
         trajectory = None
-        if args.trajectory:
+        table = args.trajectory or scene.run.trajectory  # the flag wins over the scene file's [run]
+        if table:
             if args.solver not in ("sph", "rans"):
-                raise SceneError("--trajectory", args.trajectory, "only with --solver sph or rans")
+                raise SceneError("--trajectory", table, "only with --solver sph or rans")
             from .trajectory import Trajectory
 
-            trajectory = Trajectory.read(args.trajectory)
+            trajectory = Trajectory.read(table)
         p = plan(scene, args.solver, precision=args.precision, **_switches(args))
     if not args.quiet:
         print(p.describe(), file=sys.stderr)

@@ -323,6 +323,8 @@ def plan(
 
     switches: plan switches (`SWITCH_CHOICES`); they override the scene's `[physics]`."""
     switches = {**scene.physics.switches(), **switches}
+    if scene.run.trajectory is not None:
+        switches.setdefault("box_motion", "prescribed")
     if solver not in SOLVERS:
         raise SceneError("solver", solver, f"one of {', '.join(SOLVERS)}")
     resolution = resolution or scene.run.resolution
@@ -339,7 +341,7 @@ def plan(
     u_max = speed_bound(scene) if u_max is None else float(u_max)
     if not u_max > 0:
         raise SceneError("u_max", u_max, "> 0 m/s (the speed bound to plan for)")
-    dt_scale = switches.pop("dt_scale", 1.0)
+    dt_scale = switches.pop("dt_scale", scene.run.dt_scale or 1.0)
     if not 0 < dt_scale <= DT_SCALE_MAX:
         raise SceneError("dt_scale", dt_scale, f"(0, {DT_SCALE_MAX}]: a multiple of the planned time step")
     buffer = switches.pop("outlet_buffer", OUTLET_BUFFER)
@@ -378,7 +380,7 @@ def plan(
     steps_per_output = max(1, math.ceil(output_dt / dt_max - 1e-9))
     dt = output_dt / steps_per_output
     n_outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
-    snaps = tuple(sorted({int(round(t / output_dt)) for t in scene.run.snapshots}))
+    snaps = tuple(sorted({int(round(t / output_dt)) for t in scene.run.snapshot_times()}))
     outlet = "radiation" if length < scene.flume.length - 1e-12 and solver != "sph" else "wall"  # SPH: a far wall
     fields = dict(
         solver=solver, resolution=resolution, precision=precision, length=length, height=height,

@@ -178,6 +178,9 @@ class RunSettings:
     precision: str = "float32"
     output_rate: float = 100.0  # [Hz] gauges and body
     snapshots: tuple[float, ...] = ()  # [s] times of field snapshots
+    frames: float | None = None  # [s] also a snapshot every `frames` seconds (animation frames)
+    dt_scale: float | None = None  # the planned time step's multiple (plan switch; None: 1)
+    trajectory: str | None = None  # a time,z table the box follows (`--trajectory`; prescribed box)
 
     def __post_init__(self):
         from .plan import PRESETS  # the presets live with the plan
@@ -197,6 +200,20 @@ class RunSettings:
         for t in self.snapshots:
             if not 0 <= t <= self.t_end:
                 raise SceneError("run.snapshots", t, f"[0, t_end = {self.t_end}] s")
+        if self.frames is not None and not 0 < self.frames <= self.t_end:
+            raise SceneError("run.frames", self.frames, f"(0, t_end = {self.t_end}] s")
+        if self.dt_scale is not None and not 0 < self.dt_scale <= 10:
+            raise SceneError("run.dt_scale", self.dt_scale, "(0, 10]: a multiple of the planned time step")
+        if self.trajectory is not None and not (isinstance(self.trajectory, str) and self.trajectory):
+            raise SceneError("run.trajectory", self.trajectory, "a path to a time,z CSV or a results file")
+
+    def snapshot_times(self) -> tuple[float, ...]:
+        """The snapshot times and, with `frames`, one every `frames` seconds from 0."""
+        if self.frames is None:
+            return self.snapshots
+        n = int(round(self.t_end / self.frames))
+        frames = {round(k * self.frames, 9) for k in range(n + 1) if k * self.frames <= self.t_end + 1e-9}
+        return tuple(sorted(set(self.snapshots) | frames))
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,9 @@ The schema (every key optional unless said; SI units; unknown keys are errors):
     [box]     length, height, density, friction, start   # no [box] table: no box
     [gauges]  x = [...]                         # m from the end wall
     [run]     t_end, resolution ("coarse"|"paper"|"fine"), dx, dz, dp, precision,
-              output_rate (Hz), snapshots = [...] (s)
+              output_rate (Hz), snapshots = [...] (s), frames (s: a snapshot every frames),
+              dt_scale, trajectory (a time,z CSV or results file, relative to the scene
+              file: the box prescribed along it); the CLI's flags override them
     [physics] friction_model, turbulence, bottom, air, sph_kernel, density_diffusion
               # model switches (plan.SWITCH_CHOICES); the CLI's flags override them
 """
@@ -71,6 +73,9 @@ def read_scene_file(path: str | Path, **run: Any) -> Scene:
         raise SceneError("scene file", str(path), f"valid TOML ({e})") from None
     if run:
         doc.setdefault("run", {}).update(run)
+    table = doc.get("run", {}).get("trajectory")
+    if isinstance(table, str) and not Path(table).is_absolute():  # beside the scene file, as written
+        doc["run"]["trajectory"] = str(path.parent / table)
     return scene_from_dict(doc, default_name=path.stem)
 
 

@@ -153,3 +153,23 @@ def test_enclosed_air_is_a_grid_switch():
     with pytest.raises(SceneError) as e:
         pj.plan(scene, "rans", resolution="coarse", air="sealed")
     assert e.value.field == "air" and "kept, vented" in str(e.value)
+
+
+def test_a_scene_file_reproduces_a_runs_settings(tmp_path):
+    """[run] holds the dt scale, the frames and a trajectory (relative to the scene file);
+    the plan honours them; `show --toml` writes them back; the flags override them."""
+    (tmp_path / "fall.csv").write_text("time,z\n0,0.13\n1,0.0\n")
+    p = tmp_path / "driven.toml"
+    p.write_text('[water]\ndepth = 0.1\n[box]\nlength = 0.1\n[run]\nt_end = 0.1\nframes = 0.05\ndt_scale = 0.5\n'
+                 'trajectory = "fall.csv"\n')
+    s = pj.load(str(p))
+    assert s.run.trajectory == str(tmp_path / "fall.csv") and s.run.snapshot_times() == (0.0, 0.05, 0.1)
+    pl = pj.plan(s, "rans", resolution="coarse")
+    assert pl.box_motion == "prescribed" and pl.dt_scale == 0.5 and pl.snapshot_outputs == (0, 5, 10)
+    assert pj.plan(s, "rans", resolution="coarse", dt_scale=1.0).dt == pytest.approx(2 * pl.dt)
+    assert read_scene_file(_written(tmp_path, s)) == s
+    for key, value, allowed in (("frames", "0.5", "(0, t_end"), ("dt_scale", "20.0", "(0, 10]")):
+        p.write_text(f"[run]\nt_end = 0.1\n{key} = {value}\n")
+        with pytest.raises(SceneError) as e:
+            pj.load(str(p))
+        assert e.value.field == f"run.{key}" and allowed in str(e.value)
