@@ -52,7 +52,11 @@ SUITE = {
     "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a", "--precisions", "float32"]),
     "interfoam_dambreak": ("interfoam_dambreak.py", [], ["--quick"]),  # says so and skips without interFoam
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
+    "enclosed_air": ("enclosed_air.py", [], ["--cases", "II", "--resolution", "coarse", "--t-end", "0.5"]),
+    # on demand only (`--only gpu`): the lent accelerator's one prepared run; its quick form is the CPU check
+    "gpu": ("gpu.py", [], ["--resolution", "coarse", "--window", "0.05", "--members", "2", "--repeats", "1"]),
 }
+ON_DEMAND = {"gpu"}  # left out of a run without --only
 
 
 def run(names, quick: bool) -> dict:
@@ -78,7 +82,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="coarse and short, into results/quick/ (minutes)")
     ap.add_argument("--only", help=f"comma list of: {', '.join(SUITE)}")
     args = ap.parse_args(argv)
-    names = list(SUITE) if not args.only else args.only.split(",")
+    names = [n for n in SUITE if n not in ON_DEMAND] if not args.only else args.only.split(",")
     unknown = [n for n in names if n not in SUITE]
     if unknown:
         ap.error(f"--only: unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(SUITE)}")
