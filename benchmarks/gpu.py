@@ -21,6 +21,7 @@ import time
 
 import jax
 import jax.numpy as jnp
+import jaxlib
 import numpy as np
 from _common import compile_and_time, comma_list, write
 
@@ -87,8 +88,7 @@ def main() -> None:
     t0 = time.perf_counter()
     backend = jax.default_backend()
     results = {"case": CASE, "resolution": a.resolution, "window_s": a.window, "precision": "float32",
-               "devices": [str(d) for d in jax.devices()], "jaxlib": jax.lib.__version__ if hasattr(jax.lib, "__version__")
-               else None, "solvers": {s: one_solver(s, a.resolution, a.window, members, a.repeats) for s in solvers}}
+               "devices": [str(d) for d in jax.devices()], "jaxlib": jaxlib.__version__, "solvers": {s: one_solver(s, a.resolution, a.window, members, a.repeats) for s in solvers}}
     results["total_wall_s"] = time.perf_counter() - t0
     name = "gpu" if backend == "gpu" and a.resolution == "paper" else f"gpu_{backend}_{a.resolution}"
     write(name, results)
