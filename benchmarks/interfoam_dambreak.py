@@ -43,13 +43,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
-import resource
-import shutil
 import statistics
 import subprocess
 import tempfile
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -59,6 +55,7 @@ jax.config.update("jax_enable_x64", True)
 
 import numpy as np
 from _common import RESULTS, SHARED_DATA, compile_and_time, save_figure, write
+from _openfoam import foam, is_time, openfoam_env, openfoam_version, read_alpha, steps_of, write_dict
 
 from plungerjax import validation as v
 from plungerjax.plan import PRESETS
@@ -76,7 +73,6 @@ THICKNESSES = (0.0025, 0.005, 0.01)  # [m] fixed-depth front readings: 0.025, 0.
 CONVERGED_WINDOW = (0.84, 3.0)  # T; at 2.5 mm the front reaches the far wall (Z = 6) near T = 3.3
 REFERENCE_DT_SCALE = 0.8  # ours at half the paper's spacing: the planned dt trips the CFL guard at
 #                           t = 0.33 s (0.53 > 0.5, the splash at the far wall)
-HEADER = "FoamFile {{ version 2.0; format ascii; class {cls}; object {obj}; }}\n"
 
 
 @dataclass(frozen=True)
@@ -92,29 +88,12 @@ def spacing(f):
     return (PRESETS["paper"]["dx"] * f, PRESETS["paper"]["dz"] * f)
 
 
-def openfoam_env() -> dict | None:
-    """The environment interFoam needs (WM_PROJECT_DIR: Debian's binaries find their etc/
-    through it), or None where interFoam is not installed."""
-    exe = shutil.which("interFoam")
-    if exe is None:
-        return None
-    env = dict(os.environ)
-    if "WM_PROJECT_DIR" not in env:  # Debian: <prefix>/bin/interFoam, <prefix>/share/openfoam/etc
-        env["WM_PROJECT_DIR"] = str(Path(exe).resolve().parents[1] / "share" / "openfoam")
-    return env
-
-
 # -- the OpenFOAM case -------------------------------------------------------------------
-def _dict(path: Path, cls: str, body: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(HEADER.format(cls=cls, obj=path.name) + body)
-
-
 def write_case(root: Path, plan, end_time: float, write_interval: float, ranks: int = 1,
                case: FoamCase = FoamCase()) -> None:
     """An interFoam case on the plan's cells: blockMesh, setFields, fields, schemes."""
     L, H, t = plan.length, plan.height, plan.dx  # one cell thick (empty front and back)
-    _dict(root / "system/blockMeshDict", "dictionary", f"""convertToMeters 1;
+    write_dict(root / "system/blockMeshDict", "dictionary", f"""convertToMeters 1;
 vertices ((0 0 0) ({L} 0 0) ({L} {H} 0) (0 {H} 0) (0 0 {t}) ({L} 0 {t}) ({L} {H} {t}) (0 {H} {t}));
 blocks (hex (0 1 2 3 4 5 6 7) ({plan.nx} {plan.nz} 1) simpleGrading (1 1 1));
 boundary (
@@ -123,17 +102,17 @@ boundary (
   frontAndBack {{ type empty; faces ((0 3 2 1) (4 5 6 7)); }}
 );
 """)
-    _dict(root / "system/setFieldsDict", "dictionary", f"""defaultFieldValues (volScalarFieldValue alpha.water 0);
+    write_dict(root / "system/setFieldsDict", "dictionary", f"""defaultFieldValues (volScalarFieldValue alpha.water 0);
 regions (boxToCell {{ box (0 0 -1) ({A} {A} 1); fieldValues (volScalarFieldValue alpha.water 1); }});
 """)
-    _dict(root / "system/controlDict", "dictionary", f"""application interFoam;
+    write_dict(root / "system/controlDict", "dictionary", f"""application interFoam;
 startFrom startTime; startTime 0; stopAt endTime; endTime {end_time:.10g};
 deltaT {min(1e-4, end_time):.10g}; writeControl adjustable; writeInterval {write_interval:.10g};
 purgeWrite 0; writeFormat ascii; writePrecision 8; writeCompression off;
 timeFormat general; timePrecision 8; runTimeModifiable no;
 adjustTimeStep yes; maxCo {MAX_CO}; maxAlphaCo {MAX_CO}; maxDeltaT 1;
 """)
-    _dict(root / "system/fvSchemes", "dictionary", """ddtSchemes { default Euler; }
+    write_dict(root / "system/fvSchemes", "dictionary", """ddtSchemes { default Euler; }
 gradSchemes { default Gauss linear; }
 divSchemes { div(rhoPhi,U) MOMENTUM; div(phi,alpha) Gauss vanLeer;
   div(phirb,alpha) Gauss linear; div(((rho*nuEff)*dev2(T(grad(U))))) Gauss linear; }
@@ -141,7 +120,7 @@ laplacianSchemes { default Gauss linear corrected; }
 interpolationSchemes { default linear; }
 snGradSchemes { default corrected; }
 """.replace("MOMENTUM", MOMENTUM[case.momentum]))
-    _dict(root / "system/fvSolution", "dictionary", """solvers {
+    write_dict(root / "system/fvSolution", "dictionary", """solvers {
   "alpha.water.*" { nAlphaCorr 2; nAlphaSubCycles 1; cAlpha 1; MULESCorr yes; nLimiterIter 3;
                     solver smoothSolver; smoother symGaussSeidel; tolerance 1e-8; relTol 0; }
   "pcorr.*" { solver PCG; preconditioner DIC; tolerance 1e-5; relTol 0; }
@@ -152,65 +131,26 @@ snGradSchemes { default corrected; }
 PIMPLE { momentumPredictor no; nOuterCorrectors 1; nCorrectors 3; nNonOrthogonalCorrectors 0; }
 relaxationFactors { equations { ".*" 1; } }
 """)
-    _dict(root / "system/decomposeParDict", "dictionary", f"""numberOfSubdomains {ranks};
+    write_dict(root / "system/decomposeParDict", "dictionary", f"""numberOfSubdomains {ranks};
 method simple; coeffs {{ n ({ranks} 1 1); delta 0.001; }}
 """)
-    _dict(root / "constant/g", "uniformDimensionedVectorField", f"dimensions [0 1 -2 0 0 0 0];\nvalue (0 {-G} 0);\n")
-    _dict(root / "constant/transportProperties", "dictionary", f"""phases (water air);
+    write_dict(root / "constant/g", "uniformDimensionedVectorField", f"dimensions [0 1 -2 0 0 0 0];\nvalue (0 {-G} 0);\n")
+    write_dict(root / "constant/transportProperties", "dictionary", f"""phases (water air);
 water {{ transportModel Newtonian; nu {NU_WATER}; rho {RHO_WATER}; }}
 air {{ transportModel Newtonian; nu {NU_AIR}; rho {case.rho_air}; }}
 sigma 0;
 """)
-    _dict(root / "constant/turbulenceProperties", "dictionary", "simulationType laminar;\n")
+    write_dict(root / "constant/turbulenceProperties", "dictionary", "simulationType laminar;\n")
     walls = "walls {{ type {}; }} frontAndBack {{ type empty; }}"
-    _dict(root / "0/U", "volVectorField", "dimensions [0 1 -1 0 0 0 0]; internalField uniform (0 0 0);\n"
+    write_dict(root / "0/U", "volVectorField", "dimensions [0 1 -1 0 0 0 0]; internalField uniform (0 0 0);\n"
           f"boundaryField {{ {walls.format('slip')}\n"
           "  atmosphere { type pressureInletOutletVelocity; value uniform (0 0 0); } }\n")
-    _dict(root / "0/p_rgh", "volScalarField", "dimensions [1 -1 -2 0 0 0 0]; internalField uniform 0;\n"
+    write_dict(root / "0/p_rgh", "volScalarField", "dimensions [1 -1 -2 0 0 0 0]; internalField uniform 0;\n"
           "boundaryField { walls { type fixedFluxPressure; value uniform 0; } frontAndBack { type empty; }\n"
           "  atmosphere { type totalPressure; p0 uniform 0; } }\n")
-    _dict(root / "0/alpha.water", "volScalarField", "dimensions [0 0 0 0 0 0 0]; internalField uniform 0;\n"
+    write_dict(root / "0/alpha.water", "volScalarField", "dimensions [0 0 0 0 0 0 0]; internalField uniform 0;\n"
           f"boundaryField {{ {walls.format('zeroGradient')}\n"
           "  atmosphere { type inletOutlet; inletValue uniform 0; value uniform 0; } }\n")
-
-
-def foam(env, root: Path, *cmd, ranks: int = 1) -> tuple[float, float, str]:
-    """Run an OpenFOAM utility on the case: (wall s, children's CPU s, its log)."""
-    args = list(cmd) + ["-case", str(root)]
-    if ranks > 1:
-        args = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), *args, "-parallel"]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    p = subprocess.run(args, env=env, capture_output=True, text=True, check=False)
-    wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if p.returncode != 0:
-        raise RuntimeError(f"{' '.join(args)} failed (exit {p.returncode}):\n{(p.stdout + p.stderr)[-3000:]}")
-    return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime), p.stdout
-
-
-def read_alpha(path: Path, n_cells: int) -> np.ndarray:
-    """alpha.water's internal field from an ASCII field file, (n_cells,)."""
-    text = path.read_text()
-    body = text[text.index("internalField"):]
-    head = body.split("\n", 1)[0]
-    if "nonuniform" not in head:
-        return np.full(n_cells, float(head.split("uniform")[1].strip(" ;")))
-    start = body.index("(") + 1
-    values = np.array(body[start:body.index(")", start)].split(), float)
-    if values.size != n_cells:
-        raise ValueError(f"{path}: {values.size} values, expected {n_cells}")
-    return values
-
-
-def openfoam_version(help_text: str) -> str:
-    """'OpenFOAM v1912' from interFoam's banner ('Using: OpenFOAM-<ver> (1912) ...')."""
-    m = re.search(r"OpenFOAM-?(\S*) \((\d+)\)", help_text)
-    return f"OpenFOAM v{m.group(2)}" if m else "OpenFOAM (version not read)"
-
-
-def steps_of(log: str) -> int:
-    return sum(1 for line in log.splitlines() if line.startswith("Time = "))
 
 
 def interfoam_accuracy(env, plan, case: FoamCase = FoamCase()) -> dict:
@@ -222,7 +162,7 @@ def interfoam_accuracy(env, plan, case: FoamCase = FoamCase()) -> dict:
         foam(env, root, "blockMesh")
         foam(env, root, "setFields")
         _, _, log = foam(env, root, "interFoam")
-        times = sorted((p for p in root.iterdir() if _is_time(p.name)), key=lambda p: float(p.name))
+        times = sorted((p for p in root.iterdir() if is_time(p.name)), key=lambda p: float(p.name))
         n = plan.nx * plan.nz
         alpha = np.stack([read_alpha(p / "alpha.water", n) for p in times])
     H = alpha.reshape(len(times), plan.nz, plan.nx).sum(1) * plan.dz  # blockMesh orders cells x fastest
@@ -254,14 +194,6 @@ def converged_errors(history, references: dict) -> dict:
 
     return {name: {label(d): float(np.sqrt(np.mean((fronts(history, d) / fronts(ref, d) - 1) ** 2)))
                    for d in THICKNESSES} for name, ref in references.items()}
-
-
-def _is_time(name: str) -> bool:
-    try:
-        float(name)
-    except ValueError:
-        return False
-    return True
 
 
 def interfoam_cost(env, plan, repeats: int, ranks: int, case: FoamCase = FoamCase()) -> dict:
