@@ -51,6 +51,8 @@ SUITE = {
                                                       "--schemes", "planned"]),
     "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a", "--precisions", "float32"]),
     "interfoam_dambreak": ("interfoam_dambreak.py", [], ["--quick"]),  # says so and skips without interFoam
+    # quick: Case II along the coarse grid's box, interFoam at 4x the paper spacing, 0.5 s (~1.5 min here)
+    "interfoam_plunger": ("interfoam_plunger.py", [], ["--quick"]),  # says so and skips without interFoam
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
 }
 
