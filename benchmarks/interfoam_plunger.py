@@ -67,7 +67,7 @@ so and writes nothing.
 
     python benchmarks/interfoam_plunger.py [--cases II] [--trajectories rans,sph] [--trajectory FILE]
         [--factor 1] [--t-end 1.0] [--turbulence laminar|kOmegaSST] [--keep DIR] [--quick]
-        -> results/interfoam_plunger.json, interfoam_plunger-<case>.png
+        -> results/interfoam_plunger.json, interfoam_plunger-<case>-x<factor>.png
 """
 
 from __future__ import annotations
@@ -477,6 +477,24 @@ def ours(case: str, solver: str, resolution: str, t_end: float) -> dict:
     return {"h5": h5, **json.loads(meta.read_text()), **read_ours(h5, scene)}
 
 
+def ours_prescribed(case: str, resolution: str, traj_name: str, traj_file: Path, t_end: float) -> dict:
+    """Our grid along the same trajectory at interFoam's spacing (same cells, same box
+    motion, another code), cached under CACHE like `ours`."""
+    from plungerjax.paper import figure_scene
+    from plungerjax.simulate import simulate
+
+    scene = figure_scene(CASES.get(case, case), resolution, t_end, None)
+    out = CACHE / f"{scene.name}-rans-{resolution}-{t_end:g}-along-{traj_name}-{traj_file.parent.name}"
+    h5, meta = out / f"{scene.name}-rans.h5", out / "timing.json"
+    if not (h5.exists() and meta.exists()):
+        plan = pj.plan(scene, "rans", precision="float32", box_motion="prescribed")
+        t0, c0 = time.perf_counter(), time.process_time()
+        simulate(scene, "rans", plan=plan, progress=False, out=out, trajectory=Trajectory.read(traj_file))
+        meta.write_text(json.dumps({"wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0,
+                                    "cells": plan.nx * plan.nz, "steps": plan.n_steps}))
+    return {"h5": h5, **json.loads(meta.read_text()), **read_ours(h5, scene)}
+
+
 def read_ours(h5: Path, scene) -> dict:
     """Gauges, leading waves and (the grid's) snapshot fields of one of our results files."""
     import h5py
@@ -543,6 +561,9 @@ def foam_one(env, scene, case: str, traj_name: str, traj_file: Path, factor: flo
     D_of_t = lambda t: float(np.interp(t, t_tab, D_tab))  # noqa: E731
     t, eta = gauge_eta(run, scene, mesh)
     w = waves(t, eta, scene)
+    for g in w.values():  # a crest at the record's end is a wave still rising: no reading
+        if not g["crest_time_s"] < t_end - 0.02:
+            g.update(H_over_h=None, crest_time_s=None, note=f"the record ends at {t_end:g} s before the crest")
     air = air_volumes(run, mesh, scene, D_of_t)
     vol = run["water"][:, 1]
     t_surf = min(run["fields"], key=lambda s: abs(s - SURFACE_TIME))
@@ -559,7 +580,7 @@ def foam_one(env, scene, case: str, traj_name: str, traj_file: Path, factor: flo
         "wall_per_sim_s": run["wall_s"] / t_end, "cpu_per_sim_s": run["cpu_s"] / t_end,
         "cell_steps_per_cpu_s": cells * run["steps"] / run["cpu_s"],
     }
-    print(f"  H/h {entry['H_over_h'][0]:.4f} / {entry['H_over_h'][1]:.4f}, {run['steps']} steps, "
+    print(f"  H/h {entry['H_over_h']}, {run['steps']} steps, "
           f"{run['wall_s']:.0f} s wall, {run['cpu_s']:.0f} s CPU, volume change {entry['water_volume_change']:.2e}",
           flush=True)
     alpha = run["fields"][t_surf]
@@ -654,6 +675,7 @@ def main() -> None:
     ap.add_argument("--factor", type=float, default=1.0, help="interFoam's spacing over the paper's (5 mm x 2.5 mm)")
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--resolution", default="paper", help="our models' preset (the trajectories and the comparison)")
+    ap.add_argument("--ours-t-end", type=float, help="our runs' length when longer than --t-end (reuses cached runs)")
     ap.add_argument("--turbulence", choices=TURBULENCE, default="laminar")
     ap.add_argument("--keep", help="keep the OpenFOAM case in this folder (one run)")
     ap.add_argument("--quick", action="store_true",
@@ -672,7 +694,8 @@ def main() -> None:
     for case in a.cases.split(","):
         scene = pj.from_name(CASES.get(case, case))
         paper_plan = pj.plan(scene, "rans", resolution="paper", t_end=a.t_end)
-        grid = ours(case, "rans", a.resolution, a.t_end)
+        ours_t_end = max(a.t_end, a.ours_t_end or 0.0)
+        grid = ours(case, "rans", a.resolution, ours_t_end)
         entry = out["cases"].setdefault(scene.name, {"runs": {}})
         entry.setdefault("ours", {})[f"grid ({a.resolution}, own box)"] = ours_entry(grid, scene)
         grid["air"] = entry["ours"][f"grid ({a.resolution}, own box)"].get("air_m2_per_m")
@@ -680,7 +703,7 @@ def main() -> None:
         todo = ["file"] if a.trajectory else a.trajectories.split(",")
         for traj_name in todo:
             if traj_name == "sph":  # run (or read) only when its box is needed
-                sph = ours(case, "sph", a.resolution, a.t_end)
+                sph = ours(case, "sph", a.resolution, ours_t_end)
                 entry["ours"][f"SPH ({a.resolution}, own box)"] = ours_entry(sph, scene)
             traj_file = Path(a.trajectory) if traj_name == "file" else (grid if traj_name == "rans" else sph)["h5"]
             key = f"{traj_name}'s box, x{a.factor:g}, {a.turbulence}"
@@ -688,14 +711,24 @@ def main() -> None:
                                 Path(a.keep) if a.keep else None)
             run["ours_ratio_wall_per_sim_s"] = entry["ours"][f"grid ({a.resolution}, own box)"]["wall_per_sim_s"] \
                 / run["wall_per_sim_s"]
+            spacing = {1.0: "paper", 2.0: "coarse"}.get(a.factor)
+            if spacing is not None:  # our grid on interFoam's very cells along the very same box
+                same = grid if (spacing, traj_name) == (a.resolution, "rans") else \
+                    ours_prescribed(case, spacing, traj_name, traj_file, ours_t_end)
+                run["our_grid_same_cells_same_box"] = {"resolution": spacing, **ours_entry(same, scene)}
+                for per in ("wall", "cpu"):  # > 1: interFoam costs more per simulated second on the same cells
+                    run[f"interfoam_over_our_grid_same_cells_{per}_per_sim_s"] = \
+                        run[f"{per}_per_sim_s"] / run["our_grid_same_cells_same_box"][f"{per}_per_sim_s"]
             entry["runs"][key] = run
             foams[key] = fig
             out.update({"interfoam": openfoam_version(version), "interfoam_max_courant": MAX_CO,
                         "cpu_count": os.cpu_count(), "gauge_reading": "column integral of alpha, less h; "
-                        "leading_wave as our models", "mesh_motion": "displacementLayeredMotion, z only: "
+                        "leading_wave as our models",
+                        "ours_ratio_wall_per_sim_s": "our grid at --resolution (own box) over this run",
+                        "mesh_motion": "displacementLayeredMotion, z only: "
                         "squash below the box bottom's start height, translation above (module docstring)"})
             write(name, out)  # after every run: a killed run keeps what it finished
-        chart(case, scene, grid, sph, foams, RESULTS / f"{name}-{scene.name}.png")
+        chart(case, scene, grid, sph, foams, RESULTS / f"{name}-{scene.name}-x{a.factor:g}.png")
 
 
 if __name__ == "__main__":
