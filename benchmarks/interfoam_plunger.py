@@ -67,7 +67,7 @@ so and writes nothing.
 
     python benchmarks/interfoam_plunger.py [--cases II] [--trajectories rans,sph] [--trajectory FILE]
         [--factor 1] [--t-end 1.0] [--turbulence laminar|kOmegaSST] [--keep DIR] [--quick]
-        -> results/interfoam_plunger.json, interfoam_plunger-<case>-x<factor>.png
+        -> results/interfoam_plunger.json, interfoam_plunger-<case>-x<factor>[-<turbulence>].png
 """
 
 from __future__ import annotations
@@ -728,7 +728,8 @@ def main() -> None:
                         "mesh_motion": "displacementLayeredMotion, z only: "
                         "squash below the box bottom's start height, translation above (module docstring)"})
             write(name, out)  # after every run: a killed run keeps what it finished
-        chart(case, scene, grid, sph, foams, RESULTS / f"{name}-{scene.name}-x{a.factor:g}.png")
+        tail = "" if a.turbulence == "laminar" else f"-{a.turbulence}"
+        chart(case, scene, grid, sph, foams, RESULTS / f"{name}-{scene.name}-x{a.factor:g}{tail}.png")
 
 
 if __name__ == "__main__":
