@@ -52,7 +52,8 @@ SUITE = {
     "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a", "--precisions", "float32"]),
     "interfoam_dambreak": ("interfoam_dambreak.py", [], ["--quick"]),  # says so and skips without interFoam
     # quick: Case II along the coarse grid's box, interFoam at 4x the paper spacing, 0.5 s (~1.5 min here)
-    "interfoam_plunger": ("interfoam_plunger.py", [], ["--quick"]),  # says so and skips without interFoam
+    # full: 2x the paper spacing (the paper spacing takes ~2 h serial here: run it by hand, --factor 1)
+    "interfoam_plunger": ("interfoam_plunger.py", ["--factor", "2"], ["--quick"]),  # says so and skips without interFoam
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
     "enclosed_air": ("enclosed_air.py", [], ["--cases", "II", "--resolution", "coarse", "--t-end", "0.5"]),
     # on demand only (`--only gpu`): the lent accelerator's one prepared run; its quick form is the CPU check
