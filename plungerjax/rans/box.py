@@ -17,6 +17,15 @@ Forces per unit width (shear neglected as in the paper; PHYSICS.md): F_z by virt
 work from the same dV/dZ as the volume source (`forces`), which is
 sum_i a_i dx (p_bottom,i - p_top,i) with p in the cells the faces cross; the front-face
 force F_x = sum_j b_j dz p_front,j.
+
+Those cells' pressures sit at their centres z_j, not on the faces: in still water the
+virtual-work force is rho g L (h - z_j) for every Z in row j, a staircase with steps of
+rho g L dz (4% of the weight of a 600 kg/m^3 box at the coarse grid) and no hydrostatic
+stiffness within a row, so a floating box sat on the cell face nearest its draft
+(issue #33). `hydrostatic_offset` adds what the hydrostatic pressure gains between
+those centres and the faces, rho g (z_j - z_face) per unit area, so the buoyancy is
+Archimedes' rho g L (h - Z), linear and continuous in Z; the dynamic part (the added
+mass, the impact impulse) keeps the virtual-work form.
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ import copy
 import jax.numpy as jnp
 import numpy as np
 
+V_MIN = 1e-9  # open fractions below this are solid (freesurface.V_MIN)
 SNAP = 1e-6  # fractions within this of 0 or 1 are exactly 0 or 1 (round-off of hi - lo)
 
 
@@ -134,3 +144,27 @@ class BoxGrid:
         fz = self.dx * self.dz * jnp.sum(rate * p)
         fx = jnp.sum(self.rows(Z) * self.dz * jnp.take(p, self.front, axis=0))
         return fz, fx
+
+    def read_below_closed(self, rate, V):
+        """The rows the pressure force reads: dV/dZ of a bottom row still closed at the
+        step's start (V = 0: the bottom sits on its lower face and rises) moved to the
+        open row below it, whose pressure the face then feels (the closed row holds no
+        unknown: p = 0 there, and a box rising off a face felt no water under it)."""
+        closed = (rate > 0) & (V <= V_MIN)
+        moved = jnp.where(closed, rate, 0.0)
+        return rate - moved + jnp.pad(moved[:, 1:], ((0, 0), (0, 1)))
+
+    def hydrostatic_offset(self, Z, rate, gradient):
+        r"""The vertical force [N/m] of the hydrostatic pressure between the cell centres
+        `forces` reads and the box faces themselves (module docstring):
+
+        $\Delta F_z = \Delta x \Delta z \sum_{ij} \frac{dV_{ij}}{dZ} \gamma_{ij} (z_j - z_f)$,
+
+        z_f = Z on the bottom rows (dV/dZ > 0: rising opens them), Z + H on the top rows.
+        gradient: gamma = -dp/dz of the still-water pressure in each cell the faces cross
+        [Pa/m] (rho g where the cell holds water, 0 in air, less next to weightless
+        trapped air), shape (nx, nz). With it, a box in still water of level h feels
+        rho g L (h - Z) for every Z, not the staircase rho g L (h - z_j)."""
+        z_c = self.z_lo + 0.5 * self.dz
+        z_face = jnp.where(rate > 0, Z, Z + self.H)
+        return self.dx * self.dz * jnp.sum(rate * gradient * (z_c[None, :] - z_face))

@@ -249,24 +249,8 @@ class RansSolver:
         start_geometry: (V, Ax, Az) of the box at the start of the step; predicted: the
         geometry and pressure cells of `predicted_cells`."""
         dt, box = self.plan.dt, self.box_at(params)
-        Z, W = s.body.z, s.body.w
-        Z_pred = self.predicted_bottom(s)
         V, Ax0, Az0 = start_geometry
-        geometry, water = predicted
-        _, Ax, Az = geometry
-        u, w = self.walls(u, w, Ax, Az, W)
-        a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=water)
-        rate = box.volume_rate(Z, Z_pred)  # dV/dZ; the source is -dV/dt = -rate W' (Z' = Z + dt W')
-        r0 = self.rhs(u, w, water, geometry)  # A phi = -div(A u*) + source
-        r1 = -water * rate
-        hierarchy = build_hierarchy(a)  # both solves share the operator: one preconditioner
-        phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200, hierarchy=hierarchy)
-        phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200, hierarchy=hierarchy)
-        to_p = RHO_WATER / dt
-        fz0, fx0 = box.forces(to_p * phi0, Z, rate)
-        fz1, fx1 = box.forces(to_p * phi1, Z, rate)
-        _, fx_hydro = still_water_forces(Z, params.depth, box.L, box.H)
-        force = FluidForce(fz0=fz0, fz1=fz1, fx0=fx0, fx1=fx1, fx_hydro=fx_hydro)
+        force, phi0, phi1, its01 = self.fluid_force(s, u, w, params, start_geometry, predicted)
         body, f = self.move_body(s, force, params)
         # exact open-volume change of the step
         V_new = box.open_volume(body.z)
@@ -275,8 +259,43 @@ class RansSolver:
         phi_guess = phi0 + body.w * phi1
         u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=body.w)
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
-        its = (i0.iterations + i1.iterations).astype(jnp.int32) + i2
-        return u, w, phi, phi1, its, body, forces, geometry
+        return u, w, phi, phi1, its01 + i2, body, forces, geometry
+
+    def fluid_force(self, s: RansState, u, w, params, start_geometry, predicted):
+        """The fluid force on the box, affine in its new velocity W' (body.FluidForce), from
+        two solves that share the operator: phi = phi0 + W' phi1, the source -rate W'
+        (module docstring, step 3). F_z is the virtual work of p on the box's swept volume
+        plus the hydrostatic pressure between the cell centres and the faces
+        (BoxGrid.hydrostatic_offset). Returns (force, phi0, phi1, CG iterations)."""
+        dt, box = self.plan.dt, self.box_at(params)
+        Z, W = s.body.z, s.body.w
+        V = start_geometry[0]
+        geometry, water = predicted
+        _, Ax, Az = geometry
+        u, w = self.walls(u, w, Ax, Az, W)
+        a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=water)
+        rate = box.volume_rate(Z, self.predicted_bottom(s))  # dV/dZ; the source is -rate W' (Z' = Z + dt W')
+        r0 = self.rhs(u, w, water, geometry)  # A phi = -div(A u*) + source
+        r1 = -water * rate
+        hierarchy = build_hierarchy(a)  # both solves share the operator: one preconditioner
+        phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200, hierarchy=hierarchy)
+        phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200, hierarchy=hierarchy)
+        to_p = RHO_WATER / dt
+        read = box.read_below_closed(rate, V)
+        fz0, fx0 = box.forces(to_p * phi0, Z, read)
+        fz0 = fz0 + box.hydrostatic_offset(Z, read, self.hydrostatic_gradient(s.F, V, water, read))
+        fz1, fx1 = box.forces(to_p * phi1, Z, rate)
+        _, fx_hydro = still_water_forces(Z, params.depth, box.L, box.H)
+        force = FluidForce(fz0=fz0, fz1=fz1, fx0=fx0, fx1=fx1, fx_hydro=fx_hydro)
+        return force, phi0, phi1, (i0.iterations + i1.iterations).astype(jnp.int32)
+
+    def hydrostatic_gradient(self, F, V, cells, rate):
+        """-dp/dz of still water [Pa/m] in the cells the box faces cross (BoxGrid.
+        hydrostatic_offset): rho g times gravity's share of the z-face between the cell and
+        the water it sits on (below a bottom row, above a top row), in pressure cells only
+        (air holds p = 0: a dry face feels nothing)."""
+        share = self.gravity_share(F, V, cells)  # (nx, nz + 1)
+        return RHO_WATER * G * cells * jnp.where(rate > 0, share[:, :-1], share[:, 1:])
 
     def move_body(self, s: RansState, force: FluidForce, params):
         """(new body state, forces) of the step: the body equation (body.py), or the
@@ -319,14 +338,7 @@ class RansSolver:
         with jax.named_scope("connectivity"):
             predicted = self.predicted_cells(s, params, geometry)
         with jax.named_scope("momentum"):
-            u0, w0 = self.walls(s.u, s.w, geometry[1], geometry[2], s.body.w)
-            adv_u, adv_w = advection(u0, w0, dx, dz)
-            u = u0 + dt * (-adv_u + fx)
-            w = w0 + dt * (-adv_w + fz - G * self.gravity_share(s.F, geometry[0], predicted[1]))
-            if self.plan.bottom == "smooth-wall":
-                u = u.at[:, 0].set(u[:, 0] / (1.0 + dt * bed_drag(u[:, 0], s.F[:, 0], dz, NU_WATER)))
-            if self.plan.outlet == "radiation":
-                u = u.at[-1].set(self.radiate(s, params)[-1])
+            u, w = self.predictor(s, params, geometry, predicted, fx, fz)
         with jax.named_scope("pressure"):
             if self.box is None:
                 u, w, phi, its = self.project(u, w, s.F, s.phi, liq=predicted[1])
@@ -341,6 +353,30 @@ class RansSolver:
         return RansState(t=s.t + dt, u=u, w=w, F=F, phi=phi, parity=1 - s.parity, cg_iterations=its,
                          clipped=s.clipped + clipped * dx * dz, outflow=s.outflow + out * dx * dz, k=k, eps=eps,
                          body=body, forces=forces, phi1=phi1)
+
+    def predictor(self, s: RansState, params, geometry, predicted, fx, fz):
+        """u* = u + dt [-(u.grad)u + div(sigma) + g] (momentum.py) with the outlet face from
+        the radiation condition; fx, fz: the stress divergence of `stresses`."""
+        dt, dx, dz = self.plan.dt, self.dx, self.dz
+        u0, w0 = self.walls(s.u, s.w, geometry[1], geometry[2], s.body.w)
+        adv_u, adv_w = advection(u0, w0, dx, dz)
+        u = u0 + dt * (-adv_u + fx)
+        w = w0 + dt * (-adv_w + fz - G * self.gravity_share(s.F, geometry[0], predicted[1]))
+        if self.plan.bottom == "smooth-wall":
+            u = u.at[:, 0].set(u[:, 0] / (1.0 + dt * bed_drag(u[:, 0], s.F[:, 0], dz, NU_WATER)))
+        if self.plan.outlet == "radiation":
+            u = u.at[-1].set(self.radiate(s, params)[-1])
+        return u, w
+
+    def force_at_rest(self, s: RansState, params):
+        """The vertical fluid force [N/m] the next step would apply to the box held at
+        W' = 0 (its fz0: what the step itself computes, the predictor and the first
+        solve), e.g. the buoyancy in still water, rho g L (h - Z) (tests, issue #33)."""
+        geometry = self.geometry(s.body.z, self.box_at(params))
+        predicted = self.predicted_cells(s, params, geometry)
+        _, _, fx, fz = self.stresses(s)
+        u, w = self.predictor(s, params, geometry, predicted, fx, fz)
+        return self.fluid_force(s, u, w, params, geometry, predicted)[0].fz0
 
     def submerged_beside(self, F, box: BoxGrid):
         """Per row, how far the water cell beside the box front is full: 0 at F <= 1/2,
