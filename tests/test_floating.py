@@ -53,10 +53,25 @@ def test_issue33_buoyancy_in_still_water_is_archimedes_at_every_height():
 
 
 def test_issue33_a_box_at_rest_at_its_draft_stays_there():
-    """Densities 300, 600, 900 placed at rest at their drafts (off the faces) in a closed
-    tank stay within 0.2 mm for 10 s (coarse, float64; the members run one after another
-    through one compiled chunk). Before the fix the 600 box sank to the face 1.5 mm below
-    within 0.3 s (-1.46 mm at 2 s); measured after: 0 to round-off."""
+    """A 600 kg/m^3 box placed at rest at its draft (off the faces) stays within 0.2 mm
+    for 0.6 s (coarse, float64, the grid of the heave test below; 3 densities over 10 s:
+    the slow test below). Before the fix it sank to the face 1.5 mm below within 0.3 s
+    (-0.34 mm at 0.13 s, -1.22 at 0.26, -1.46 at 2 s); measured after: 0 (|W| ~ 1e-16 m/s)."""
+    d = 600.0
+    z_a = archimedes_bottom(d, OFF_FACE_DEPTH)
+    scene = floating_scene(d, z_a - OFF_FACE_DEPTH, OFF_FACE_DEPTH, gauge=0.2, flume_height=0.25, t_end=0.6)
+    solver, plan, params = grid(scene)
+    _, obs, _ = run(solver, params, plan, progress=False)
+    drift = np.max(np.abs(np.asarray(obs.z) - z_a))
+    print(f"\nat rest: largest |Z - Z_A| over 0.6 s {drift * 1e3:.2e} mm")
+    assert drift < 2e-4
+
+
+@pytest.mark.slow  # 3 x 10 s: ~7 min on 2 busy cores; benchmarks/floating.py runs it too
+def test_issue33_boxes_at_rest_at_their_drafts_stay_there_for_10_s():
+    """Densities 300, 600, 900 at rest at their drafts (off the faces), closed tank, 10 s,
+    coarse float64, the members one after another through one compiled chunk: within
+    0.2 mm (measured over 2 s: 0 for all three)."""
     from plungerjax.sweep import sweep
 
     densities = [300.0, 600.0, 900.0]
@@ -65,8 +80,66 @@ def test_issue33_a_box_at_rest_at_its_draft_stays_there():
     starts = [archimedes_bottom(d, OFF_FACE_DEPTH) - OFF_FACE_DEPTH for d in densities]
     sw = sweep(scene, "rans", mode="zip", strategy="loop", switches={"friction_model": "none"},
                density=densities, start=starts, progress=False)
-    z = np.asarray(sw.result.body.z)
-    for d, zi in zip(densities, z):
+    for d, zi in zip(densities, np.asarray(sw.result.body.z)):
         drift = np.max(np.abs(zi - archimedes_bottom(d, OFF_FACE_DEPTH)))
-        print(f"\nrho_b = {d:g}: largest |Z - Z_A| over 10 s {drift * 1e3:.4f} mm")
+        print(f"\nrho_b = {d:g}: largest |Z - Z_A| over 10 s {drift * 1e3:.2e} mm")
         assert drift < 2e-4
+
+
+def test_issue33_small_heave_has_the_squeeze_flow_period_and_decays():
+    """A 600 kg/m^3 box released at rest 5 mm above its draft (h = 0.12 m, coarse,
+    float64, radiation outlet 0.8 m from the wall, 1.5 s): the first full cycle
+    (up-crossing to up-crossing of Z_A) lasts the period of heave.squeeze_added_mass
+    (M_a = rho L^3 / (3 (h - d)): T = 0.682 s) within 10%, the first three half-cycle
+    amplitudes shrink, the mean of the last 0.5 s is within 2% of the draft of Z_A, and
+    the water volume (outflow included) is kept to 1e-5. Measured: 0.659 s (-3.4%),
+    amplitudes 1.97, 0.25, 0.18 mm after the 5 mm release, volume 5.5e-11."""
+    from plungerjax.heave import heave_period, squeeze_added_mass
+
+    d, depth = 600.0, 0.12
+    z_a = archimedes_bottom(d, depth)
+    scene = floating_scene(d, z_a - depth + 0.005, depth, gauge=0.2, flume_height=0.25, t_end=1.5)
+    solver, plan, params = grid(scene)
+    _, obs, _ = run(solver, params, plan, progress=False)
+    t, z = np.arange(obs.z.size) * plan.output_dt, np.asarray(obs.z)
+    cycles = heave_cycles(t, z, z_a)
+    expected = heave_period(d, squeeze_added_mass(d, depth))
+    amplitudes = cycles["amplitudes"][:3]
+    vol = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics["outflow_volume"])
+    tail = z[t >= t[-1] - 0.5]
+    print(f"\nperiods {np.round(cycles['periods'], 3)} s (squeeze-flow {expected:.3f} s), half-cycle amplitudes "
+          f"{np.round(amplitudes * 1e3, 3)} mm, tail {(tail.mean() - z_a) * 1e3:+.3f} mm, volume {vol[-1] / vol[0] - 1:.1e}")
+    assert abs(cycles["periods"][0] / expected - 1) < 0.10
+    assert np.all(np.diff(amplitudes) < 0) and amplitudes[0] < 0.005
+    assert abs(tail.mean() - z_a) < 0.02 * (depth - z_a)
+    assert abs(vol[-1] / vol[0] - 1) < 1e-5
+
+
+def _settled_draft(solver, density, t_end=10.0, tail=2.0):
+    """Released 2 cm above still water of 0.12 m (coarse, float64): the draft (local level
+    minus Z; the grid's level is h, its outlet takes the displaced water) over the last
+    `tail` s, over Archimedes', and the volume change (grid, outflow included)."""
+    depth = 0.12
+    if solver == "sph":  # a closed tank: the displaced water raises the level the gauge reads
+        scene = floating_scene(density, 0.02, depth, flume_length=0.4, gauge=0.2, flume_height=0.3, t_end=t_end)
+    else:
+        scene = floating_scene(density, 0.02, depth, gauge=0.2, t_end=t_end)
+    plan = pj.plan(scene, solver, friction_model="none")
+    _, obs, _ = run(get_solver(solver, scene, plan), scene.params().astype(jnp.float64), plan, progress=False)
+    level = depth + (np.asarray(obs.eta)[:, 0] if solver == "sph" else 0.0)
+    draft = (level - np.asarray(obs.z))[-int(tail / plan.output_dt):]
+    vol = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics.get("outflow_volume", 0.0))
+    return draft.mean() / (density / 1000 * 0.1) - 1, vol[-1] / vol[0] - 1
+
+
+@pytest.mark.slow  # 10 s each: ~3 min a grid run, ~4 min an SPH run on 2 busy cores; benchmarks/floating.py
+@pytest.mark.parametrize("solver", ["rans", "sph"])
+@pytest.mark.parametrize("density", [300.0, 600.0, 900.0])
+def test_issue33_a_released_box_settles_at_its_draft(solver, density):
+    """Released 2 cm above the water, the box settles at its draft within 2% (mean over
+    the last 2 s of 10 s); the grid keeps the water volume (outflow included) to 1e-5."""
+    error, volume = _settled_draft(solver, density)
+    print(f"\n{solver} rho_b = {density:g}: settled draft / Archimedes - 1 = {error:+.4f}, volume {volume:.1e}")
+    assert abs(error) < 0.02
+    if solver == "rans":
+        assert abs(volume) < 1e-5
