@@ -224,7 +224,9 @@ class RansSolver:
         """Close the z-face under an air cell the box is closing in this step (the air
         gap under a box that reaches the water), so the water under it is pushed aside,
         not up into a cell that will have no room for it. Returns (V, Ax, Az)."""
-        closing = (fs.water_mask(F, V) < 0.5) & (V_new < V - 1e-9)
+        air = fs.water_mask(F, V) < 0.5
+        vented = air & (self.pressure_cells(F, (V, Ax, Az)) < 0.5)  # not air trapped under the box
+        closing = vented & (V_new < V - 1e-9)
         Az = Az.at[:, :-1].multiply(jnp.where(closing, 0.0, 1.0))
         return V, Ax, Az
 
