@@ -50,6 +50,7 @@ SUITE = {
     "gradient_cost": ("gradient_cost.py", ["--paper-memory"], ["--t-end", "0.03", "--repeats", "1", "--solvers", "rans",
                                                       "--schemes", "planned"]),
     "work_precision": ("work_precision.py", [], ["--quick", "--problems", "a", "--precisions", "float32"]),
+    "floating": ("floating.py", [], ["--quick"]),  # quick: the grid, coarse, 600 kg/m^3, 3 s
     "interfoam_dambreak": ("interfoam_dambreak.py", [], ["--quick"]),  # says so and skips without interFoam
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
 }
