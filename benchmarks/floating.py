@@ -13,7 +13,7 @@ draft is read from the gauge's level: draft = h + eta(0.2 m) - Z.
 Writes benchmarks/results/floating.json and floating.png.
 
     python benchmarks/floating.py [--solvers rans,sph] [--resolutions coarse,paper]
-        [--densities 300,600,900] [--t-end 10] [--start 0.02] [--quick]
+        [--densities 300,600,900] [--t-end 10] [--start 0.02] [--quick] [--figure-only]
 """
 
 from __future__ import annotations
@@ -45,6 +45,23 @@ def scene_for(solver, density, start, t_end, resolution):
     return floating_scene(density, start, DEPTH, gauge=0.2, resolution=resolution, t_end=t_end)
 
 
+FLOOR = 0.05  # half-cycles below this fraction of the first are the noise floor, not the heave
+
+
+def oscillation_periods(cycles) -> list:
+    """The periods of the heave, up-crossing to up-crossing of the reference level, while
+    both half-cycles between them stay above FLOOR x the first half-cycle's amplitude
+    (an overdamped box has none: [])."""
+    amps, crossings, rising = cycles["amplitudes"], cycles["crossings"], cycles["rising"]
+    out = []
+    for k in range(len(amps) - 1):  # half-cycles k and k + 1 span crossings k .. k + 2
+        if amps[k] < FLOOR * amps[0] or amps[k + 1] < FLOOR * amps[0]:
+            break
+        if rising[k]:
+            out.append(float(crossings[k + 2] - crossings[k]))
+    return out
+
+
 def one(solver, density, start, t_end, resolution) -> dict:
     """One release; the record and its reading (module docstring)."""
     scene = scene_for(solver, density, start, t_end, resolution)
@@ -63,12 +80,13 @@ def one(solver, density, start, t_end, resolution) -> dict:
     z_a = archimedes_bottom(density, DEPTH)
     cycles = heave_cycles(t, z, z_a if solver == "rans" else float(np.mean(z[tail])))
     amps = cycles["amplitudes"][:8]
+    periods = oscillation_periods(cycles)
     m_sq = squeeze_added_mass(density, DEPTH)
     out = {"solver": solver, "resolution": resolution, "density": density, "start_m": start, "t_end_s": t_end,
            "dt_s": plan.dt, "wall_s": wall,
            "draft_exact_m": d_exact, "draft_tail_m": float(np.mean(draft[tail])),
            "draft_error": float(np.mean(draft[tail]) / d_exact - 1), "tail_swing_m": float(np.ptp(z[tail])),
-           "periods_s": cycles["periods"][:CYCLES].tolist(),
+           "periods_s": periods[:CYCLES],
            "added_mass_squeeze_kg_m": m_sq, "period_squeeze_s": heave_period(density, m_sq),
            "half_cycle_amplitudes_m": amps.tolist(),
            "amplitude_ratios": (amps[1:] / amps[:-1]).tolist(),
@@ -81,6 +99,27 @@ def one(solver, density, start, t_end, resolution) -> dict:
         out["added_mass_grid_kg_m"] = m_grid
         out["period_grid_added_mass_s"] = heave_period(density, m_grid)
     return out
+
+
+def table(runs: dict) -> list[str]:
+    """The markdown table of the runs (periods re-read from the stored records, 50 Hz,
+    through `oscillation_periods`)."""
+    lines = ["| solver | preset | rho_b [kg/m^3] | draft, last 2 s, vs Archimedes | z swing, last 2 s [mm] | "
+             "first period [s] | squeeze-flow T [s] | T with the grid's M_a [s] | half-cycle amplitude ratios | "
+             "volume change |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs.values():
+        t, z = np.asarray(r["record"]["t"]), np.asarray(r["record"]["z"])
+        ref = archimedes_bottom(r["density"], DEPTH) if r["solver"] == "rans" else float(np.mean(z[t >= t[-1] - TAIL]))
+        c = heave_cycles(t, z, ref)
+        p = oscillation_periods(c)
+        a = c["amplitudes"][:5]
+        grid_t = r.get("period_grid_added_mass_s")
+        lines.append(f"| {r['solver']} | {r['resolution']} | {r['density']:g} | {r['draft_error'] * 100:+.2f}% | "
+                     f"{r['tail_swing_m'] * 1e3:.3f} | {f'{p[0]:.3f}' if p else 'none (overdamped)'} | "
+                     f"{r['period_squeeze_s']:.3f} | {f'{grid_t:.3f}' if grid_t else '-'} | "
+                     f"{', '.join(f'{x:.2f}' for x in a[1:] / a[:-1])} | "
+                     f"{format(r['volume_change'], '.1e') if 'volume_change' in r else '-'} |")
+    return lines
 
 
 def figure(runs: dict, path):
@@ -102,6 +141,7 @@ def figure(runs: dict, path):
         ax.set_title(f"{solver}, {res}", fontsize=9)
         ax.legend(fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
     save_figure(fig, path)
 
 
@@ -113,7 +153,14 @@ def main():
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--start", type=float, default=0.02, help="box bottom above the SWL at release [m]")
     ap.add_argument("--quick", action="store_true", help="the grid, coarse, 600 kg/m^3, 3 s")
+    ap.add_argument("--figure-only", action="store_true",
+                    help="redraw floating.png and print the table from the JSON, run nothing")
     a = ap.parse_args()
+    if a.figure_only:
+        runs = earlier("floating").get("runs", {})
+        figure(runs, RESULTS / "floating.png")
+        print("\n".join(table(runs)))
+        return
     if a.quick:
         a.solvers, a.resolutions, a.densities, a.t_end = "rans", "coarse", "600", 3.0
     solvers = comma_list(ap, "--solvers", a.solvers, ("rans", "sph"))
@@ -136,6 +183,7 @@ def main():
                       f"wall {r['wall_s']:.0f} s", flush=True)
                 write("floating", {"depth_m": DEPTH, "tail_s": TAIL, "runs": runs})
     figure(runs, RESULTS / "floating.png")
+    print("\n".join(table(runs)))
 
 
 if __name__ == "__main__":

@@ -74,7 +74,7 @@ def heave_cycles(t, z, z_mean=None):
 
     Returns dict: periods (time between successive up-crossings of z_mean, linearly
     interpolated) [s], amplitudes (the largest |z - z_mean| in each half-cycle between
-    crossings) [m], crossing times [s]."""
+    crossings k and k + 1) [m], crossing times [s] and whether each is an up-crossing."""
     t, z = np.asarray(t, float), np.asarray(z, float)
     z_mean = float(np.mean(z[2 * len(z) // 3:])) if z_mean is None else float(z_mean)
     y = z - z_mean
@@ -82,4 +82,5 @@ def heave_cycles(t, z, z_mean=None):
     crossings = t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
     up = crossings[y[i + 1] > y[i]]
     amplitudes = [float(np.max(np.abs(y[a + 1:b + 1]))) for a, b in zip(i[:-1], i[1:])]
-    return {"periods": np.diff(up), "amplitudes": np.asarray(amplitudes), "crossings": crossings, "z_mean": z_mean}
+    return {"periods": np.diff(up), "amplitudes": np.asarray(amplitudes), "crossings": crossings,
+            "rising": y[i + 1] > y[i], "z_mean": z_mean}

@@ -2,9 +2,12 @@
 
 The cause of #33 on the grid: F_z read the pressure at the centre of the cell a box face
 crosses, so in still water it was rho g L (h - z_j), constant within a row, a staircase
-with steps of rho g L dz, and a box sat on the cell face nearest its draft. The drafts
-h - Z_A used here are off the faces (depth 0.1215 m: Z_A 1.5 mm above a face at the
-coarse dz = 5 mm) where a draft on a face would hide it.
+with steps of rho g L dz, and a box sat on the cell face nearest its draft. The boxes
+placed at rest sit off the faces (depth 0.1215 m: Z_A 1.5 mm above a face at the coarse
+dz = 5 mm), where a draft on a face (h = 0.12 m and 300/600/900 kg/m^3, the released
+boxes') would hide it. A second defect, a box stopped dead on a face over a sliver of
+trapped air (RansSolver.closing_faces), broke the released 600 kg/m^3 box at 0.39 s:
+the slow settling tests cover it.
 """
 
 import equinox as eqx
