@@ -1,6 +1,6 @@
 r"""A floating box: its Archimedes draft, its heave period, and a heave record's analysis.
 
-A box of density rho_b < rho (no friction) floats at the Archimedes draft (PHYSICS.md,
+A box of density rho_b < rho (no friction) floats at the Archimedes draft (docs/physics.md,
 "Body dynamics": M g = F_z with F_z = rho g L d in still water)
 
 $$ d = \frac{\rho_b}{\rho} H, \qquad Z_A = h - d . $$
