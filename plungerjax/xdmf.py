@@ -71,22 +71,20 @@ def write_xdmf(path) -> Path | None:
 
 def _cells(name, shapes, plan, i) -> str:
     nx, nz = plan["nx"], plan["nz"]
-    parts = [f'<Topology TopologyType="2DSMesh" Dimensions="{nx + 1} {nz + 1}"/>',
-             f'<Geometry GeometryType="XY">{_whole(name, "/fields/corners", *shapes["corners"])}</Geometry>']
-    for k in GRID_FIELDS:
-        if k in shapes:
-            parts.append(f'<Attribute Name="{k}" AttributeType="Scalar" Center="Cell">'
-                         f'{_slab(name, f"/fields/{k}", *shapes[k], i)}</Attribute>')
-    return "".join(parts)
+    return (f'<Topology TopologyType="2DSMesh" Dimensions="{nx + 1} {nz + 1}"/>'
+            f'<Geometry GeometryType="XY">{_whole(name, "/fields/corners", *shapes["corners"])}</Geometry>'
+            + _attributes(name, shapes, GRID_FIELDS, "Cell", i))
 
 
 def _particles(name, shapes, i) -> str:
     n = shapes["x"][0][1]
-    parts = [f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>',
-             f'<Geometry GeometryType="X_Y">{_slab(name, "/fields/x", *shapes["x"], i)}'
-             f'{_slab(name, "/fields/z", *shapes["z"], i)}</Geometry>']
-    for k in PARTICLE_FIELDS:
-        if k in shapes:
-            parts.append(f'<Attribute Name="{k}" AttributeType="Scalar" Center="Node">'
-                         f'{_slab(name, f"/fields/{k}", *shapes[k], i)}</Attribute>')
-    return "".join(parts)
+    return (f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>'
+            f'<Geometry GeometryType="X_Y">{_slab(name, "/fields/x", *shapes["x"], i)}'
+            f'{_slab(name, "/fields/z", *shapes["z"], i)}</Geometry>'
+            + _attributes(name, shapes, PARTICLE_FIELDS, "Node", i))
+
+
+def _attributes(name, shapes, keys, center: str, i) -> str:
+    """Snapshot i of each field of `keys` the file holds, on the mesh's cells or nodes."""
+    return "".join(f'<Attribute Name="{k}" AttributeType="Scalar" Center="{center}">'
+                   f'{_slab(name, f"/fields/{k}", *shapes[k], i)}</Attribute>' for k in keys if k in shapes)
