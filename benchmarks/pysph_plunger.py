@@ -128,11 +128,11 @@ def plunger_case(scene, plan, traj_t, traj_z, t_end) -> dict:
     case |= {f"wall_{k}": v for k, v in solid_walls(plan.length, plan.height, dp, level, c0).items()}
     case |= {f"box_{k}": v for k, v in solid_box(scene.box.length, scene.box.height, dp, z0, level, c0).items()}
     return case | {"traj_t": np.asarray(traj_t, float), "traj_z": np.asarray(traj_z, float),
-                   **scalars(scene.gauges.x, level, dp, c0, t_end, plan.output_dt)}
+                   **scalars(scene.gauges.x, level, dp, c0, t_end, plan.output_dt, plan.length, plan.height)}
 
 
-def scalars(gauges_x, level, dp, c0, t_end, out_dt) -> dict:
-    return {"gauges_x": np.asarray(gauges_x, float), "still_level": level, "dp": dp, "hdx": HDX, "c0": c0,
+def scalars(gauges_x, level, dp, c0, t_end, out_dt, length, height) -> dict:
+    return {"length": length, "height": height, "wall_layers": WALL_LAYERS, "gauges_x": np.asarray(gauges_x, float), "still_level": level, "dp": dp, "hdx": HDX, "c0": c0,
             "alpha": ALPHA, "dt": CFL * HDX * dp / c0, "t_end": t_end, "out_dt": out_dt}
 
 
@@ -146,7 +146,9 @@ def run_pysph(python, case: dict, openmp: bool) -> dict:
         if done.returncode != 0:
             raise SystemExit(f"PySPH run failed ({done.returncode}): {done.stderr[-2000:]}")
         r = json.loads(out.read_text())
-    sim = r["t_end"]
+    sim = r["time"][-1]  # t_end, or where it failed (r["error"])
+    if r["error"]:
+        print(f"PySPH run stopped at t = {sim:.3f} s: {r['error']}", flush=True)
     r["cost"] = cost(r["wall_s"], r["cpu_s"], sim, r["particles"] * r["steps"], "particle")
     r["cost"]["force_evaluations_per_step"] = 2  # EPEC
     return r
@@ -234,7 +236,8 @@ def plunger(python, case_name, trajectories, extra, t_end, folder: Path, openmp,
             run.pop("h5")
             entry[label] = run | {"H_over_h": pair(run["gauges"])}
             print(f"{scene.name} along {name}: {label} {entry[label]['H_over_h']}", flush=True)
-        r = run_pysph(python, plunger_case(scene, plan, tt, zz, t_end), openmp)
+            if solver == "sph":  # PySPH next (the comparison itself), the grid's run last
+                r = run_pysph(python, plunger_case(scene, plan, tt, zz, t_end), openmp)
         ph = {"gauges": waves(r["time"], r["eta"], scene.gauges.x, scene.water.depth),
               "records": records(r["time"], r["eta"], scene.gauges.x), "cost": r["cost"],
               "particles": r["particles"], "fluid_particles": r["fluid_particles"], "steps": r["steps"],
@@ -271,7 +274,7 @@ def solitary(python, amplitude, t_end, dp, openmp) -> dict:
              for k, a in (("x", "x"), ("z", "z"), ("u", "u"), ("w", "w"), ("m", "mass"), ("rho", "rho"))}
     case = {f"fluid_{k}": val for k, val in fluid.items()}
     case |= {f"wall_{k}": val for k, val in solid_walls(plan.length, 0.2, dp, sp.DEPTH, plan.c0).items()}
-    case |= scalars(sp.GAUGES, sp.DEPTH, dp, plan.c0, t_end, plan.output_dt)
+    case |= scalars(sp.GAUGES, sp.DEPTH, dp, plan.c0, t_end, plan.output_dt, plan.length, 0.2)
     r = run_pysph(python, case, openmp)
     eta = np.asarray(r["eta"])
     mine = earlier("solitary_propagation")

@@ -23,6 +23,12 @@ table's slope, as plungerjax's Trajectory does (a solid's position is not advanc
 WCSPHStep, whose position update uses the XSPH velocity that only fluids get; its velocity
 enters the continuity and viscosity terms, so it must be the body's).
 
+Fluid particles that leave the domain (past a wall's outer row, below the bottom's, higher
+than three domain heights, or not finite) are removed at the end of the step, and counted
+with the time they left (`escaped`): along our grid's box trajectory, whose box comes to
+rest 2 mm above the bottom, one of PySPH's squeezed particles shot off and its neighbour
+search failed ("LinkedListNNPS requires too many cells") before this rule.
+
 The gauges are read as plungerjax reads its own SPH (plungerjax/sph/solver.py,
 `surface_height`): the column integral of particle volume, sum_a (m_a / rho_a) w(x - x_a),
 w the 1D Wendland C2 kernel of the same h, over the fluid particles, every `out_dt`
@@ -70,6 +76,8 @@ def make_app(case, tf):
     names = [n for n in ("fluid", "wall", "box") if f"{n}_x" in case]
     gauges_x, still = np.asarray(case["gauges_x"], float), float(case["still_level"])
     out_dt = float(case["out_dt"])
+    margin = float(case["wall_layers"]) * dp
+    x_lo, x_hi, y_lo, y_hi = -margin, float(case["length"]) + margin, -margin, 3.0 * float(case["height"])
     traj = (np.asarray(case["traj_t"], float), np.asarray(case["traj_z"], float)) if "box" in names else None
 
     class Case(Application):
@@ -93,7 +101,7 @@ def make_app(case, tf):
             if traj is not None:
                 self.box_y0 = self.arrays["box"].y.copy() - traj[1][0]  # each particle's height above the bottom
                 self.place_box(0.0)
-            self.records_t, self.records_eta, self.next_out = [], [], 0.0
+            self.records_t, self.records_eta, self.next_out, self.escaped = [], [], 0.0, []
             self.record(0.0)
             return arrays
 
@@ -115,7 +123,14 @@ def make_app(case, tf):
         def post_stage(self, current_time, dt, stage):
             if traj is not None:
                 self.place_box(current_time)
-            if stage == 2 and current_time >= self.next_out - 1e-9 * out_dt:
+            if stage != 2:
+                return
+            f = self.arrays["fluid"]
+            gone = ~(np.isfinite(f.x) & np.isfinite(f.y) & (f.x > x_lo) & (f.x < x_hi) & (f.y > y_lo) & (f.y < y_hi))
+            if gone.any():
+                self.escaped.append([current_time, int(gone.sum())])
+                f.remove_particles(np.flatnonzero(gone).astype(np.uint32))
+            if current_time >= self.next_out - 1e-9 * out_dt:
                 self.record(current_time)
 
     return Case
@@ -127,14 +142,18 @@ def run(case_path, out_json, openmp, tf=None):
     app = make_app(case, tf)(fname="plunger", output_dir=os.path.dirname(os.path.abspath(out_json)))
     args = ["--disable-output", "-q"] + (["--openmp"] if openmp else [])
     t0, c0 = time.perf_counter(), time.process_time()
-    app.run(args)
+    try:
+        app.run(args)
+        error = None
+    except Exception as e:  # keep the records up to the failure, and say so
+        error = f"{type(e).__name__}: {e}"
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     fl = app.arrays["fluid"]
     n = sum(pa.get_number_of_particles() for pa in app.particles)
-    steps = int(app.solver.count)
+    steps = int(app.solver.count)  # steps done (to the failure, if any)
     import pysph
 
-    out = {"pysph": pysph.__version__, "openmp": openmp, "time": app.records_t, "eta": app.records_eta,
+    out = {"error": error, "escaped": app.escaped, "pysph": pysph.__version__, "openmp": openmp, "time": app.records_t, "eta": app.records_eta,
            "particles": int(n), "fluid_particles": int(fl.get_number_of_particles()),
            "steps": steps, "dt": float(case["dt"]), "t_end": tf, "wall_s": wall, "cpu_s": cpu,
            "threads": int(os.environ.get("OMP_NUM_THREADS", os.cpu_count())) if openmp else 1,
