@@ -75,7 +75,7 @@ CACHE = RESULTS / "quick" / "pysph_plunger"
 HDX = 1.3  # h / dp, as ours (plungerjax.plan.H_OVER_DP) and PySPH's dam break
 WALL_LAYERS = 3  # the Wendland quintic reaches 2h = 2.6 dp: three rows fill it
 ALPHA = 0.07  # the paper's artificial viscosity (ours too)
-CFL = 0.25  # dt = CFL h / c0
+CFL = 0.25  # the first step, CFL h / c0 (then PySPH's adaptive step)
 RHO0 = 1000.0
 
 
@@ -241,7 +241,8 @@ def plunger(python, case_name, trajectories, extra, t_end, folder: Path, openmp,
         ph = {"gauges": waves(r["time"], r["eta"], scene.gauges.x, scene.water.depth),
               "records": records(r["time"], r["eta"], scene.gauges.x), "cost": r["cost"],
               "particles": r["particles"], "fluid_particles": r["fluid_particles"], "steps": r["steps"],
-              "dt": r["dt"], "final": r["final"], "pysph": r["pysph"], "openmp": r["openmp"], "threads": r["threads"]}
+              "dt": r["dt"], "final": r["final"], "pysph": r["pysph"], "openmp": r["openmp"], "threads": r["threads"],
+              "error": r.get("error"), "escaped": r.get("escaped"), "diagnostics": r.get("diagnostics")}
         entry["pysph"] = ph | {"H_over_h": pair(ph["gauges"])}
         entry["pysph_over_ours_sph"] = [p / o for p, o in zip(entry["pysph"]["H_over_h"], entry["ours_sph"]["H_over_h"])]
         entry["within_5pct_of_ours_sph"] = all(abs(q - 1) < 0.05 for q in entry["pysph_over_ours_sph"])
@@ -281,7 +282,8 @@ def solitary(python, amplitude, t_end, dp, openmp) -> dict:
     return {"amplitude_over_h": amplitude, "gauges_m": list(sp.GAUGES), "t_end": t_end, "dp_m": dp, "c0": plan.c0,
             "pysph": {"crest_over_A": (eta.max(0) / amp).tolist(), "records": records(r["time"], eta, sp.GAUGES),
                       "cost": r["cost"], "particles": r["particles"], "steps": r["steps"], "dt": r["dt"],
-                      "final": r["final"]},
+                      "final": r["final"], "error": r.get("error"), "escaped": r.get("escaped"),
+                      "diagnostics": r.get("diagnostics")},
             "ours (solitary_propagation.json)": {k: mine["runs"][k]["crest_over_A"] for k in mine.get("runs", {})},
             "ours_measured": {k: mine["machine"][k] for k in ("date", "commit")} if mine else None}
 

@@ -14,8 +14,11 @@ viscosity (beta = 0), XSPH (eps = 0.5, part of the scheme), the Wendland quintic
 h/dp = 1.3, the EPEC integrator, and its solid walls: "dynamic" boundary particles (their
 density from the continuity equation over fluid neighbours, pressure from the equation of
 state, Hughes & Graham's correction: no wall suction), which the fluid feels through the
-same momentum equation. Fixed h and a fixed step (0.25 h / c0; the dam break's adaptive
-step and Ferrari's variable h are left out so that the cost counts plain steps).
+same momentum equation. Fixed h (Ferrari's variable h of the dam break left out: the gauges
+read the same h as ours) and the dam break's adaptive step (PySPH's CFL and force criteria,
+cfl = 0.3, from `dt` = 0.25 h / c0 at the start): with a fixed step of 0.25 h / c0 the run
+along our grid's box blew up (fluid speeds of 1e21 m/s, hundreds of particles through the
+walls by 0.82 s).
 
 The box is a filled block of solid particles. Its motion is prescribed after every
 integrator stage (`post_stage`): bottom height z(t) linear in the table, velocity the
@@ -24,7 +27,7 @@ WCSPHStep, whose position update uses the XSPH velocity that only fluids get; it
 enters the continuity and viscosity terms, so it must be the body's).
 
 Fluid particles that leave the domain (past a wall's outer row, below the bottom's, higher
-than three domain heights, or not finite) are removed at the end of the step, and counted
+than three domain heights, or not finite) are removed after each integrator stage, and counted
 with the time they left (`escaped`): along our grid's box trajectory, whose box comes to
 rest 2 mm above the bottom, one of PySPH's squeezed particles shot off and its neighbour
 search failed ("LinkedListNNPS requires too many cells") before this rule.
@@ -88,7 +91,7 @@ def make_app(case, tf):
 
         def configure_scheme(self):
             self.scheme.configure_solver(kernel=WendlandQuintic(dim=2), integrator_cls=EPECIntegrator,
-                                         tf=tf, dt=float(case["dt"]), adaptive_timestep=False, pfreq=10**9)
+                                         tf=tf, dt=float(case["dt"]), adaptive_timestep=True, pfreq=10**9)
 
         def create_particles(self):
             arrays = []
@@ -102,6 +105,7 @@ def make_app(case, tf):
                 self.box_y0 = self.arrays["box"].y.copy() - traj[1][0]  # each particle's height above the bottom
                 self.place_box(0.0)
             self.records_t, self.records_eta, self.next_out, self.escaped = [], [], 0.0, []
+            self.records_diag = []  # per record: largest fluid speed [m/s], fluid past a wall line, dt [s]
             self.record(0.0)
             return arrays
 
@@ -118,19 +122,19 @@ def make_app(case, tf):
             height = np.array([np.sum(vol * line_kernel(xg - f.x, h0)) for xg in gauges_x])
             self.records_t.append(t)
             self.records_eta.append((height - still).tolist())
+            self.records_diag.append([float(np.sqrt(np.max(f.u**2 + f.v**2))), int(np.sum((f.x < 0) | (f.y < 0))),
+                                      float(self.solver.dt) if hasattr(self, "solver") and self.solver else 0.0])
             self.next_out = out_dt * (round(t / out_dt) + 1)
 
         def post_stage(self, current_time, dt, stage):
             if traj is not None:
                 self.place_box(current_time)
-            if stage != 2:
-                return
             f = self.arrays["fluid"]
             gone = ~(np.isfinite(f.x) & np.isfinite(f.y) & (f.x > x_lo) & (f.x < x_hi) & (f.y > y_lo) & (f.y < y_hi))
             if gone.any():
                 self.escaped.append([current_time, int(gone.sum())])
                 f.remove_particles(np.flatnonzero(gone).astype(np.uint32))
-            if current_time >= self.next_out - 1e-9 * out_dt:
+            if stage == 2 and current_time >= self.next_out - 1e-9 * out_dt:
                 self.record(current_time)
 
     return Case
@@ -153,7 +157,8 @@ def run(case_path, out_json, openmp, tf=None):
     steps = int(app.solver.count)  # steps done (to the failure, if any)
     import pysph
 
-    out = {"error": error, "escaped": app.escaped, "pysph": pysph.__version__, "openmp": openmp, "time": app.records_t, "eta": app.records_eta,
+    out = {"error": error, "escaped": app.escaped, "diagnostics": {"columns": ["max_speed_m_s", "fluid_past_wall_lines", "dt_s"],
+                                                                "records": app.records_diag}, "pysph": pysph.__version__, "openmp": openmp, "time": app.records_t, "eta": app.records_eta,
            "particles": int(n), "fluid_particles": int(fl.get_number_of_particles()),
            "steps": steps, "dt": float(case["dt"]), "t_end": tf, "wall_s": wall, "cpu_s": cpu,
            "threads": int(os.environ.get("OMP_NUM_THREADS", os.cpu_count())) if openmp else 1,
