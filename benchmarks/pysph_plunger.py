@@ -206,7 +206,7 @@ def pair(gauges) -> list:
     return [gauges["0.40"]["H_over_h"], gauges["0.85"]["H_over_h"]]
 
 
-def plunger(python, case_name, trajectories, extra, t_end, folder: Path, openmp, done) -> dict:
+def plunger(python, case_name, trajectories, extra, t_end, folder: Path, openmp, done, grid_along="all") -> dict:
     """Case `case_name` along each trajectory; `done(result so far)` after each."""
     scene = pj.from_name(CASES.get(case_name, case_name))
     folder = folder / scene.name
@@ -231,6 +231,8 @@ def plunger(python, case_name, trajectories, extra, t_end, folder: Path, openmp,
         for solver, label in (("sph", "ours_sph"), ("rans", "ours_grid")):
             if name == "grid" and solver == "rans":  # the grid's own box is this table: its own run
                 run = ours(scene, solver, t_end, folder / "rans-own")
+            elif solver == "rans" and grid_along == "own":
+                continue
             else:
                 run = ours(scene, solver, t_end, folder / f"{solver}-along-{name}", trajectory_file=f)
             run.pop("h5")
@@ -304,6 +306,8 @@ def figure(cases: dict, path):
     for row, (c, name, e) in zip(axes, rows):
         for ax, g in zip(row, ("0.40", "0.85")):
             for key, (label, color, ls) in style.items():
+                if key not in e:
+                    continue
                 rec = e[key]["records"]
                 ax.plot(rec["time_s"], 1e3 * np.asarray(rec["eta_m"][g]), color=color, ls=ls,
                         label=f"{label}: H/h {e[key]['gauges'][g]['H_over_h']:.3f}")
@@ -325,6 +329,8 @@ def main():
     ap.add_argument("--t-end", type=float, default=1.2)
     ap.add_argument("--parts", default="plunger,solitary")
     ap.add_argument("--amplitude", type=float, default=0.4, help="the solitary wave's A/h")
+    ap.add_argument("--grid-along", choices=("all", "own"), default="all",
+                    help="our grid along every trajectory, or only along its own box (saves a run)")
     ap.add_argument("--openmp", action="store_true", help="PySPH with OpenMP (OMP_NUM_THREADS threads)")
     ap.add_argument("--trajectory-dir", type=Path, default=CACHE, help="where our runs are kept and reused")
     a = ap.parse_args()
@@ -344,7 +350,7 @@ def main():
             write("pysph_plunger", data)
 
         for c in a.cases.split(","):
-            plunger(a.pysph, c, trajectories, a.trajectory, a.t_end, a.trajectory_dir, a.openmp, done)
+            plunger(a.pysph, c, trajectories, a.trajectory, a.t_end, a.trajectory_dir, a.openmp, done, a.grid_along)
         figure(data["cases"], RESULTS / "pysph_plunger.png")
     if "solitary" in parts:
         data["solitary"] = solitary(a.pysph, a.amplitude, 0.6, 0.004, a.openmp)
