@@ -309,8 +309,9 @@ def figure(cases: dict, path):
                 if key not in e:
                     continue
                 rec = e[key]["records"]
+                note = " (blew up: not a result)" if "verdict" in e[key] else ""
                 ax.plot(rec["time_s"], 1e3 * np.asarray(rec["eta_m"][g]), color=color, ls=ls,
-                        label=f"{label}: H/h {e[key]['gauges'][g]['H_over_h']:.3f}")
+                        label=f"{label}: H/h {e[key]['gauges'][g]['H_over_h']:.3f}{note}")
             ax.set_title(f"{c['scene']}, box of {name}, x = {g} m", fontsize=9)
             ax.set_ylabel("eta [mm]")
             ax.legend(fontsize=7)
