@@ -42,7 +42,9 @@ step, ours once).
 
     python benchmarks/pysph_plunger.py --pysph PYSPH_VENV/bin/python [--cases II] [--trajectories grid,sph]
         [--t-end 1.2] [--parts plunger,solitary] [--openmp]
-Writes benchmarks/results/pysph_plunger.json and pysph_plunger.png. Without `--pysph` (or
+Run PySPH serial on a shared 2-core host: with --openmp (2 threads) a coarse smoke run made
+4.4e4 particle-steps per CPU-second against 4.5e5 serial (2026-12-22, load ~8: the threads
+wait on each other). Writes benchmarks/results/pysph_plunger.json and pysph_plunger.png. Without `--pysph` (or
 with one that cannot import pysph) it says what is missing and writes nothing. Not in
 `python -m benchmarks`: one PySPH run of Case II takes minutes (no cheap --quick).
 """
