@@ -28,9 +28,10 @@ enters the continuity and viscosity terms, so it must be the body's).
 
 Fluid particles that leave the domain (past a wall's outer row, below the bottom's, higher
 than three domain heights, or not finite) are removed after each integrator stage, and counted
-with the time they left (`escaped`): along our grid's box trajectory, whose box comes to
-rest 2 mm above the bottom, one of PySPH's squeezed particles shot off and its neighbour
-search failed ("LinkedListNNPS requires too many cells") before this rule.
+with the time they left (`escaped`): before this rule a run along our grid's box trajectory
+(the box comes to rest 2 mm above the bottom, less than dp) died in PySPH's neighbour search
+("LinkedListNNPS requires too many cells"), presumably a particle far off or not finite;
+when and why it started was not recorded (unverified).
 
 The gauges are read as plungerjax reads its own SPH (plungerjax/sph/solver.py,
 `surface_height`): the column integral of particle volume, sum_a (m_a / rho_a) w(x - x_a),
