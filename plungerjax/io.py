@@ -208,9 +208,10 @@ def label_dimensions(f, result: Result) -> None:
     eta = f["gauges/eta"]
     member = ("member",) if eta.ndim == 3 else ()
     if member:
-        f.create_dataset("member", data=np.arange(eta.shape[0])).attrs["long_name"] = "sweep member"
+        member_ds = f.create_dataset("member", data=np.arange(eta.shape[0]))
+        member_ds.attrs.update(long_name="sweep member", units="1")
     _dataset(f["gauges"], "x", np.asarray(result.gauges.x), "m")
-    f["body"].create_dataset("force", data=list(FORCE_NAMES), dtype=h5py.string_dtype())
+    f["body"].create_dataset("force", data=list(FORCE_NAMES), dtype=h5py.string_dtype()).attrs["units"] = "1"
     _attach(f, "gauges/eta", (*member, "gauges/time", "gauges/x"))
     for name in ("z", "w"):
         _attach(f, f"body/{name}", (*member, "body/time"))
@@ -239,12 +240,12 @@ def _label_fields(f, result: Result, member) -> None:
         xc, zc = np.meshgrid(np.arange(p.nx + 1) * p.dx, np.arange(p.nz + 1) * p.dz, indexing="ij")
         corners = fl.create_dataset("corners", data=np.stack([xc.ravel(), zc.ravel()], axis=1))
         corners.attrs["units"] = "m"  # (x, z) of each cell corner, z fastest: the XDMF mesh (xdmf.py)
-        fl.create_dataset("corner", data=np.arange(corners.shape[0]))
-        fl.create_dataset("axis", data=["x", "z"], dtype=h5py.string_dtype())
+        fl.create_dataset("corner", data=np.arange(corners.shape[0])).attrs["units"] = "1"
+        fl.create_dataset("axis", data=["x", "z"], dtype=h5py.string_dtype()).attrs["units"] = "1"
         _attach(f, "fields/corners", ("fields/corner", "fields/axis"))
         dims = ("fields/time", "fields/x_centre", "fields/z_centre")
     elif len(shape) == 2:  # particles (SPH): x and z are fields of their own
-        fl.create_dataset("particle", data=np.arange(shape[1]))
+        fl.create_dataset("particle", data=np.arange(shape[1])).attrs["units"] = "1"
         dims = ("fields/time", "fields/particle")
     else:
         return

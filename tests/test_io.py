@@ -160,6 +160,10 @@ def test_the_xdmf_sidecar_names_arrays_that_exist_with_the_shapes_it_declares(tm
         run=pj.RunSettings(t_end=0.04, resolution="coarse", snapshots=(0.02, 0.04), precision="float32"))
     simulate(scene, solver, progress=False, out=tmp_path)
     h5 = tmp_path / f"L10H10P3-{solver}.h5"
+    with h5py.File(h5) as f:  # the coordinates written for the snapshots carry units too
+        missing = []
+        f.visititems(lambda n, o: missing.append(n) if isinstance(o, h5py.Dataset) and "units" not in o.attrs else None)
+        assert missing == []
     root = ET.parse(h5.with_suffix(".xdmf")).getroot()
     grids = root.findall("./Domain/Grid/Grid")
     with h5py.File(h5) as f:
