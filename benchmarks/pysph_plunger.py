@@ -8,7 +8,7 @@ it (benchmarks/pysph_plunger_case.py says what that is), with its standard solid
 three layers, to fill the kernel's support). It is the paper's kind of method (weakly
 compressible, Tait gamma = 7, continuity density, Monaghan's artificial viscosity with the
 paper's alpha = 0.07 and beta = 0, as ours), so a difference from ours is one of
-implementation and wall treatment (ours: repellent lines, PHYSICS.md), kernel (Wendland
+implementation and wall treatment (ours: repellent lines, docs/physics.md "Repellent walls and box"), kernel (Wendland
 quintic there, Johnson-Stryk-Beissel here), XSPH (there) and integrator (EPEC there), not
 of formulation. EDAC and TVF change the pressure equation or add a background pressure
 (TVF is meant for internal flows) and would not answer "is our SPH's wave WCSPH's". Same
