@@ -9,8 +9,7 @@ import sys
 from pathlib import Path
 
 from .errors import PlungerError, ResultsExist, SceneError, SolverNotAvailable
-from .plan import PRESETS
-from .solver import SOLVERS
+from .plan import PRESETS, SOLVERS
 
 DEFAULT_CASE = "L10H10P3"
 

@@ -301,6 +301,15 @@ def _results_file(path):
     return f
 
 
+def snapshot_index(result, t: float, tol: float = 0.006):
+    """Index of the snapshot at t (within tol seconds), or None."""
+    times = np.asarray(result.field_time)
+    if times.size == 0:
+        return None
+    k = int(np.argmin(np.abs(times - t)))
+    return k if abs(times[k] - t) <= tol else None
+
+
 def read_run(path: str | os.PathLike):
     """What a results file's run was made of, to run it again: (scene, plan, solver,
     trajectory or None)."""

@@ -132,7 +132,7 @@ def face_forces(result, t: float = FORCE_TIME) -> dict | None:
     within 1.5 dp of each face) was tried and matched hydrostatics at rest within 7-13%, but
     in motion it is dominated by the pressure noise next to the repellent particles (Case
     II at 0.4 s: front 267 N/m against the grid's 24), so it is not reported."""
-    from .plots import _snapshot_index
+    from .io import snapshot_index as _snapshot_index
 
     k = _snapshot_index(result, t)
     if k is None or result.scene.box is None or "F" not in result.fields:

@@ -59,8 +59,9 @@ import math
 from dataclasses import dataclass
 
 from .errors import SceneError
-from .solver import SOLVERS
 from .scene import NU_WATER, T_END_MAX, G, Scene
+
+SOLVERS = ("rans", "sph", "hydrostatic")  # the registry's names (solver.get_solver): the one list
 
 # Spacings [m]: "paper" is the paper's grid (dx = 5 mm, dz = 2.5 mm) and SPH lattice
 # (dp = 4 mm); "coarse" doubles them, "fine" halves them.

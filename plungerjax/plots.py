@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .io import snapshot_index as _snapshot_index
 from .paper import PAPER
 
 
@@ -195,15 +196,6 @@ def _draw_box(ax, result, t: float) -> None:
     if box is not None:
         ax.add_patch(matplotlib.patches.Rectangle((0, _box_bottom(result, t)), box.length, box.height,
                                                   facecolor="0.55", edgecolor="k", lw=0.8, zorder=5))
-
-
-def _snapshot_index(result, t: float, tol: float = 0.006):
-    """Index of the snapshot at t (within tol seconds), or None."""
-    times = np.asarray(result.field_time)
-    if times.size == 0:
-        return None
-    k = int(np.argmin(np.abs(times - t)))
-    return k if abs(times[k] - t) <= tol else None
 
 
 def _cell_centres(plan):

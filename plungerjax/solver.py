@@ -19,6 +19,7 @@ import equinox as eqx
 import jax
 
 from .errors import SceneError
+from .plan import SOLVERS
 
 FORCE_NAMES = ("fluid", "friction", "contact", "normal")
 
@@ -35,7 +36,6 @@ class Observation(eqx.Module):
     diagnostics: dict
 
 
-SOLVERS = ("rans", "sph", "hydrostatic")  # the registry's names: the one list
 
 
 def get_solver(name: str, scene, plan, trajectory=None, members=()):
