@@ -37,6 +37,14 @@ the motion (friction power $-F_f W' \le 0$) and has gradients. Models of N:
   $N = [F_x - F_x^{hs}]_+$, with $F_x^{hs} = \rho g (d_1^2 - d_2^2)/2$ over the front face
   wetted at still water. The contact grows with the wetted face through both terms.
 - ``"coulomb"``: the naive model, $N = [F_x]_+$ (stalls the box; for comparison only).
+- ``"sidewall"``: the box spans the flume's width W_f with sub-millimetre gaps at its two
+  sides; the gap water, at the still-water hydrostatic pressure (the assumption of
+  ``"excess"``), presses each side face (L long, its submerged height wetted) on its side
+  wall, and both contacts rub. Per metre of width: $N = (2 L / W_f) F_x^{hs}$, with
+  $F_x^{hs} = \rho g (d_1^2 - d_2^2)/2$ the pressure integrated over the submerged height.
+  It grows with the box's length (the paper's "larger frictional forces ... for the box
+  with larger dimension") and with its submergence, and acts during the fall, where the
+  end-wall models see a dry front face.
 - ``"none"``: no friction.
 
 $[x]_+$ is a C^1 ramp (exactly 0 for x <= 0). docs/physics.md, "Body dynamics", explains why the default is not
@@ -64,7 +72,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from .scene import RHO_WATER, G
+from .scene import FLUME_WIDTH, RHO_WATER, G
 
 NEWTON_STEPS = 12
 W_EPS = 0.01  # [m s^-1] velocity scale of the smooth sign of the friction
@@ -115,6 +123,7 @@ class BodyModel(eqx.Module):
     height: float = eqx.field(static=True)
     stop_length: float = eqx.field(static=True)
     friction_model: str = eqx.field(static=True, default="excess")
+    flume_width: float = eqx.field(static=True, default=FLUME_WIDTH)  # [m] the "sidewall" contact
 
 
 class BodyForces(eqx.Module):
@@ -149,16 +158,24 @@ def still_water_forces(z, depth, length, height, rho=RHO_WATER, g=G):
     return rho * g * length * (d1 - d2), 0.5 * rho * g * (d1 * d1 - d2 * d2)
 
 
-def normal_force(fx, fx_hydro, weight, model: str):
-    """Normal force pressing the box on the end wall (module docstring) [N m^-1]."""
+def normal_force(fx, fx_hydro, weight, model: str, side_ratio=0.0):
+    """Normal force pressing the box on the walls it rubs (module docstring) [N m^-1];
+    side_ratio = 2 L / W_f (the "sidewall" contact's area per metre of width)."""
     eps = N_EPS_FRACTION * weight
     if model == "excess":
         return ramp(fx - fx_hydro, eps)
     if model == "coulomb":
         return ramp(fx, eps)
+    if model == "sidewall":
+        return side_ratio * fx_hydro  # N = (2 L / W_f) F_x^hs, >= 0 and C^1 in z
     if model == "none":
         return jnp.zeros_like(fx)
-    raise ValueError(f"friction_model = {model!r}: allowed 'excess', 'coulomb', 'none'")
+    raise ValueError(f"friction_model = {model!r}: allowed 'excess', 'coulomb', 'sidewall', 'none'")
+
+
+def side_ratio(params, model: BodyModel):
+    """2 L / W_f: both side faces' contact per metre of flume width."""
+    return 2.0 * params.length / model.flume_width
 
 
 STOP_HOLD = 0.5  # the clamp closes fully at this fraction of stop_length above the bottom
@@ -171,11 +188,11 @@ def stop_factor(z_min, stop_length):
     return x * x * (3.0 - 2.0 * x)
 
 
-def _balance(w_new, state: BodyState, force: FluidForce, mu, mass, model: BodyModel, dt):
+def _balance(w_new, state: BodyState, force: FluidForce, mu, mass, sides, model: BodyModel, dt):
     """Residual of the implicit body equation (without the stop) and the forces in it;
-    dt: the span of this velocity update (kick x the step)."""
+    sides = side_ratio; dt: the span of this velocity update (kick x the step)."""
     fz = force.fz0 + force.fz1 * w_new
-    normal = normal_force(force.fx0 + force.fx1 * w_new, force.fx_hydro, mass * G, model.friction_model)
+    normal = normal_force(force.fx0 + force.fx1 * w_new, force.fx_hydro, mass * G, model.friction_model, sides)
     friction = mu * normal * smooth_sign(w_new)  # F_f = mu N s(W)
     residual = mass * (w_new - state.w) / dt + mass * G - fz + friction  # M dW/dt = -Mg + Fz - Ff
     return residual, BodyForces(fluid=fz, friction=friction, contact=jnp.zeros_like(fz), normal=normal)
@@ -190,10 +207,10 @@ def solve_velocity(state: BodyState, force: FluidForce, params, model: BodyModel
     """W' from the implicit body equation by Newton steps; returns (W', forces).
     dt: the span of this velocity update (kick x the step)."""
     mass = box_mass(params, model)
-    mu = params.friction
+    mu, sides = params.friction, side_ratio(params, model)
 
     def res(w):
-        return _balance(w, state, force, mu, mass, model, dt)[0]
+        return _balance(w, state, force, mu, mass, sides, model, dt)[0]
 
     def newton(_, w):
         r, dr = jax.value_and_grad(res)(w)
@@ -201,7 +218,7 @@ def solve_velocity(state: BodyState, force: FluidForce, params, model: BodyModel
 
     w0 = state.w + dt * (force.fz0 + force.fz1 * state.w - mass * G) / mass  # explicit guess
     w_new = lax.fori_loop(0, NEWTON_STEPS, newton, w0)
-    return w_new, _balance(w_new, state, force, mu, mass, model, dt)[1]
+    return w_new, _balance(w_new, state, force, mu, mass, sides, model, dt)[1]
 
 
 def body_step(state: BodyState, force: FluidForce, params, model: BodyModel, dt, t_new):
@@ -242,7 +259,8 @@ def prescribed_step(state: BodyState, force: FluidForce, params, model: BodyMode
     z_new = trajectory.at(t_new)[0].astype(state.z.dtype)
     w = (z_new - state.z) / dt
     zero = jnp.zeros_like(force.fz0)
-    normal = normal_force(force.fx0 + force.fx1 * w, force.fx_hydro, box_mass(params, model) * G, model.friction_model)
+    normal = normal_force(force.fx0 + force.fx1 * w, force.fx_hydro, box_mass(params, model) * G, model.friction_model,
+                          side_ratio(params, model))
     return (prescribed_state(state, z_new, w, t_new, model.stop_length),
             BodyForces(fluid=force.fz0 + force.fz1 * w, friction=zero, contact=zero, normal=normal))
 

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from .errors import PlungerError, ResultsExist, SceneError, SolverNotAvailable
-from .plan import PRESETS, SOLVERS
+from .plan import PRESETS, SOLVERS, SWITCH_CHOICES
 
 DEFAULT_CASE = "L10H10P3"
 
@@ -62,6 +62,8 @@ def _switches(args) -> dict:
         sw["bottom"] = args.bottom
     if getattr(args, "air", None):
         sw["air"] = args.air
+    if getattr(args, "friction_model", None):
+        sw["friction_model"] = args.friction_model
     if getattr(args, "dt_scale", None) is not None:
         sw["dt_scale"] = args.dt_scale
     return sw
@@ -201,7 +203,7 @@ def cmd_calibrate(args) -> int:
         except ValueError:
             raise SceneError("--window", args.window, "T0:T1 in seconds") from None
         window = (t0, t1)
-    p = plan(scene, args.solver, resolution=args.resolution, precision=args.precision)
+    p = plan(scene, args.solver, resolution=args.resolution, precision=args.precision, **_switches(args))
     fit = calibrate(scene, args.solver, records, args.param, start=_parse_pairs(args.start, "--start"), plan=p,
                     optimizer=args.optimizer, max_iter=args.max_iter, window=window,
                     progress=not args.quiet, checkpoint=_checkpoint_arg(args.checkpoint),
@@ -327,6 +329,8 @@ def parser() -> argparse.ArgumentParser:
                    help="grid: the bed free-slip (default, the paper's) or with the law of the wall's shear")
     r.add_argument("--air", choices=("kept", "vented"),
                    help="grid: enclosed air keeps its volume (default) or is held at the atmosphere's pressure")
+    r.add_argument("--friction-model", choices=SWITCH_CHOICES["friction_model"],
+                   help="the box's wall friction (body.py): excess (default), coulomb, sidewall, none")
     r.add_argument("--kernel", choices=("johnson", "wendland"), help="SPH kernel (default: the paper's johnson)")
     r.add_argument("--density-diffusion", type=float, metavar="DELTA",
                    help="SPH: delta-SPH coefficient (default 0, the paper's scheme; 0.1 typical)")
@@ -349,6 +353,8 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--dt-scale", type=float, metavar="S", help="multiply the planned time step by S (default 1)")
     w.add_argument("--air", choices=("kept", "vented"),
                    help="grid: enclosed air keeps its volume (default) or is held at the atmosphere's pressure")
+    w.add_argument("--friction-model", choices=SWITCH_CHOICES["friction_model"],
+                   help="the box's wall friction (body.py): excess (default), coulomb, sidewall, none")
     w.add_argument("--batch-size", type=int, help="members per vmapped batch (default: what fits 4 GiB)")
     w.add_argument("--strategy", choices=("vmap", "loop"), default="vmap",
                    help="vmap: one batched computation; loop: members in turn through one compiled chunk "
@@ -378,6 +384,8 @@ def parser() -> argparse.ArgumentParser:
                    help="reverse: the exact derivative (default); central: of the misfit box-filtered over "
                         "+-SMOOTHING (2 forward runs a parameter; for windows where SPH is chaotic)")
     k.add_argument("--smoothing", type=float, default=0.1, help="relative half-width of --gradient central")
+    k.add_argument("--friction-model", choices=SWITCH_CHOICES["friction_model"],
+                   help="the box's wall friction (body.py): excess (default), coulomb, sidewall, none")
     k.add_argument("--out", default="results", help="output folder (default: results)")
     k.add_argument("--quiet", action="store_true")
     k.set_defaults(func=cmd_calibrate)

@@ -4,7 +4,8 @@ forces of undisturbed water (no waves, no added mass, no drag).
 A reference model, not a wave model: it exercises the body dynamics, the driver and the
 results file end to end, and bounds the real fall from below in time (no water is pushed
 aside). The gauges read eta = 0 by construction. With the "excess" friction model the
-normal force is zero in still water, so friction only acts with `friction_model="coulomb"`.
+normal force is zero in still water, so friction acts only with `friction_model="coulomb"` or
+`"sidewall"` (the side gaps' hydrostatic pressure).
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ class HydrostaticSolver:
         if scene.box is None:
             raise SceneError("box", None, "a box (the hydrostatic solver models only the box)")
         self.scene, self.plan = scene, plan
-        self.model = BodyModel(height=scene.box.height,
-                               stop_length=plan.stop_length, friction_model=plan.friction_model)
+        self.model = BodyModel(height=scene.box.height, stop_length=plan.stop_length,
+                               friction_model=plan.friction_model, flume_width=scene.flume.width)
         self.n_gauges = len(scene.gauges.x)
 
     def _force(self, z, params) -> FluidForce:

@@ -95,7 +95,7 @@ class Plan:
     chunk_outputs:   outputs per jitted chunk (guards and progress run between chunks).
     u_max:           the a priori speed bound dt was chosen from.
     stop_length:     gap below which the box counts as stopped (one cell height / dp).
-    friction_model:  "excess" (default), "coulomb" or "none" (body.py).
+    friction_model:  "excess" (default), "coulomb", "sidewall" or "none" (body.py).
     turbulence:      "k-epsilon" or "laminar" (grid).
     bottom:          "free-slip" (the paper's) or "smooth-wall" (the bed's shear stress by the
                      law of the wall; grid: rans/momentum.py).
@@ -297,7 +297,7 @@ def _spacing(scene: Scene, resolution: str) -> dict:
 
 
 SWITCH_CHOICES = {
-    "friction_model": ("excess", "coulomb", "none"), "turbulence": ("k-epsilon", "laminar"),
+    "friction_model": ("excess", "coulomb", "sidewall", "none"), "turbulence": ("k-epsilon", "laminar"),
     "bottom": ("free-slip", "smooth-wall"), "air": ("kept", "vented"), "outlet": ("radiation", "wall"),
     "chunk_outputs": None, "sph_kernel": ("johnson", "wendland"), "density_diffusion": None,
     "box_motion": ("dynamic", "prescribed"),

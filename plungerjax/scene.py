@@ -34,6 +34,7 @@ NU_WATER = 1.0e-6  # kinematic viscosity [m^2 s^-1]
 BOX_HEIGHT = 0.10  # [m], all LIAM boxes
 BOX_DENSITY = 1330.0  # [kg m^-3], specific weight 1.33 t/m^3
 FRICTION = 0.66  # dynamic friction coefficient of the paper
+FLUME_WIDTH = 0.30  # [m] the LIAM flume's width (the box spans it, sub-millimetre gaps at its sides)
 DEFAULT_GAUGES = (0.40, 0.85)  # [m] from the end wall, the gauges the paper shows
 T_END_MAX = 1000.0  # [s] the longest run a scene may ask for (the paper's records last 2 s)
 
@@ -60,18 +61,22 @@ def _positive(where: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class Flume:
-    """The flume's computational extent [m]: length along x, height along z.
+    """The flume [m]: computational extent, length along x and height along z, and its
+    width across (the models are 2D per metre of width; the width enters only the
+    `sidewall` friction, body.py).
 
-    The LIAM flume is 12 m long and 0.45 m deep; the plan crops the computational
-    domain to what the gauges and the duration can feel.
+    The LIAM flume is 12 m long, 0.45 m deep and 0.30 m wide; the plan crops the
+    computational domain to what the gauges and the duration can feel.
     """
 
     length: float = 12.0
     height: float = 0.45
+    width: float = FLUME_WIDTH
 
     def __post_init__(self):
         _positive("flume.length", self.length)
         _positive("flume.height", self.height)
+        _positive("flume.width", self.width)
 
 
 @dataclass(frozen=True)

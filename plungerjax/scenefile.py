@@ -3,7 +3,7 @@
 The schema (every key optional unless said; SI units; unknown keys are errors):
 
     name = "my-test"            # used in output file names (default: the file's stem)
-    [flume]   length, height                    # computational extent, m
+    [flume]   length, height, width             # computational extent and width, m
     [water]   depth                             # still water, m
               column = { width, height }        # dam break instead of still water
               solitary = { amplitude, crest_x } # adds a solitary wave to still water

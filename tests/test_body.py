@@ -196,3 +196,72 @@ def test_ramp_is_c1():
     x = jnp.linspace(-1, 2, 3001)
     r, dr = ramp(x, 0.5), jax.vmap(jax.grad(lambda v: ramp(v, 0.5)))(x)
     assert float(r[0]) == 0.0 and np.all(np.abs(np.diff(np.asarray(dr))) < 2.1e-3)
+
+
+SIDEWALL = BodyModel(height=0.10, stop_length=0.0025, friction_model="sidewall", flume_width=0.30)
+
+
+def _sidewall_stop_depth(params, width=0.30, rho=1000.0, H=0.10):
+    """Depth of the bottom where a box released at rest at the surface of deep still water
+    stops under the side walls' friction (always at full strength while it moves down): the
+    work of weight less buoyancy less friction, integrated from the surface, is zero.
+    Per metre of width, with d the bottom's depth and k = mu (2 L / W) rho g / 2:
+    d < H: F = M g - rho g L d - k d^2;  d > H: F = (M - rho L H) g - k H (2 d - H)."""
+    L, M, mu = params.length, params.density * params.length * H, params.friction
+    k = mu * (2 * L / width) * rho * G / 2
+    work_h = M * G * H - rho * G * L * H**2 / 2 - k * H**3 / 3  # surface to full submergence
+    a, b = -k * H, (M - rho * L * H) * G + k * H**2  # F = a 2 d + b beyond: work a (d^2 - H^2) + b (d - H)
+    c = work_h - a * H**2 - b * H
+    return (-b - np.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+
+def test_sidewall_friction_stops_a_deep_box_where_its_work_balances_the_fall():
+    """Still water 1 m deep, the box released at rest at the surface: the side walls'
+    friction stops it at the depth where friction's work equals the weight's less the
+    buoyancy's (analytic, 0.312 m for the paper's box and mu = 0.66), after which it creeps
+    (the smooth sign's regularisation, |w| < w_eps); without friction it sinks on."""
+    depth, dt = 1.0, 5e-4
+    d_stop = _sidewall_stop_depth(PARAMS)
+    assert d_stop == pytest.approx(0.312, abs=1e-3)
+
+    def force(s):
+        fz, fx = still_water_forces(s.z, depth, 0.10, 0.10)
+        return FluidForce.constant(fz=fz, fx=fx, fx_hydro=fx)
+
+    s, (z, w, fric, normal) = trajectory(depth, force, 1600, dt, model=SIDEWALL)  # 0.8 s
+    d, w = depth - np.asarray(z), np.asarray(w)
+    before = still_water_forces(z[-2], depth, 0.10, 0.10)[1]  # the last step's force: at its start
+    assert float(normal[-1]) == pytest.approx(2 * 0.10 / 0.30 * float(before), rel=1e-12)
+    assert abs(d[-1] - d_stop) < 2e-3  # stopped where the work balances (plus the creep)
+    assert np.all(np.abs(w[-400:]) < 0.01)  # the last 0.2 s at under w_eps: a creep, not a fall
+    _, (z_none, *_) = trajectory(depth, force, 1600, dt, model=BodyModel(0.10, 0.0025, "none"))
+    assert depth - float(z_none[-1]) > 2 * d_stop
+
+
+@pytest.mark.parametrize("name,delta", [("friction", 1e-5), ("length", 1e-6)])
+def test_sidewall_gradients_match_finite_differences(name, delta):
+    """z after 0.4 s in still water, sidewall friction: d/d mu and d/d L (the contact and
+    the mass grow with L) against central differences; both nonzero. (Released at the
+    surface, the box's z(mu) curves sharply (the buoyancy is only C^0 where the top
+    submerges): there central differences converge to the same gradient only at
+    delta ~ 1e-6; from 1 cm below the surface they agree at delta = 1e-5.)"""
+    depth = 0.30
+
+    def force(s):
+        fz, fx = still_water_forces(s.z, depth, 0.10, 0.10)
+        return FluidForce.constant(fz=fz, fx=fx, fx_hydro=fx)
+
+    def f(v):
+        p = PARAMS.replace(**{name: v})
+
+        def step(s, k):
+            s, _ = body_step(s, force(s), p, SIDEWALL, 5e-4, (k + 1) * 5e-4)
+            return s, None
+
+        return lax.scan(step, body_init(depth - 0.01, jnp.float64), jnp.arange(800))[0].z
+
+    v0 = getattr(PARAMS, name)
+    g = jax.grad(f)(v0)
+    fd = (f(v0 + delta) - f(v0 - delta)) / (2 * delta)
+    assert abs(float(g) - float(fd)) <= 1e-5 * abs(float(fd)) + 1e-12
+    assert abs(float(g)) > 0

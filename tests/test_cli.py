@@ -215,3 +215,25 @@ def test_the_commit_is_read_from_the_checkout_with_its_dirty_flag(tmp_path):
     assert len(head) == 40 and all(c in "0123456789abcdef" for c in head)
     (tmp_path / "f.txt").write_text("two")
     assert git_commit(tmp_path) == head + "+dirty"
+
+
+def test_the_friction_model_is_chosen_on_the_command_line(tmp_path, capsys):
+    """--friction-model reaches the plan and the box: in still water only the side walls'
+    friction acts (excess: N = 0), and it slows the Case III box; a name not offered is a
+    one-line error naming the choices."""
+    runs = {}
+    for model in ("excess", "sidewall"):
+        out = tmp_path / model
+        assert main(["run", "L10H18P3", "--solver", "hydrostatic", "--resolution", "coarse", "--t-end", "0.4",
+                     "--friction-model", model, "--out", str(out), "--quiet"]) == 0
+        runs[model] = read_result(out / "L10H18P3-hydrostatic.h5")
+        assert runs[model].plan.friction_model == model
+    excess, side = runs["excess"], runs["sidewall"]
+    assert float(np.abs(np.asarray(excess.body.forces)[:, 1]).max()) == 0.0
+    assert float(np.abs(np.asarray(side.body.forces)[:, 1]).max()) > 5.0  # N/m
+    z_at = lambda r, t: float(np.interp(t, np.asarray(r.body.time), np.asarray(r.body.z)))  # noqa: E731
+    assert z_at(side, 0.2) > z_at(excess, 0.2) + 0.002  # braked: higher at 0.2 s
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as e:
+        main(["run", "L10H18P3", "--solver", "hydrostatic", "--friction-model", "glue"])
+    assert e.value.code == 2 and "sidewall" in capsys.readouterr().err

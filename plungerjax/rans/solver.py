@@ -90,7 +90,7 @@ class RansSolver:
             b = scene.box
             self.box = BoxGrid(b.length, b.height, self.nx, self.nz, self.dx, self.dz, dt)
             self.body_model = BodyModel(height=b.height, stop_length=plan.stop_length,
-                                        friction_model=plan.friction_model)
+                                        friction_model=plan.friction_model, flume_width=scene.flume.width)
         self.prescribed = scene.box is not None and plan.box_motion == "prescribed"
         if self.prescribed and trajectory is None:
             raise SceneError("trajectory", None, "a time,z table (CSV or results file) for box_motion = 'prescribed'")

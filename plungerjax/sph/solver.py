@@ -229,7 +229,7 @@ class SphSolver:
         self.gauges_x = np.asarray(scene.gauges.x)
         if self.box is not None:
             self.model = BodyModel(height=self.box.height, stop_length=plan.stop_length,
-                                   friction_model=plan.friction_model)
+                                   friction_model=plan.friction_model, flume_width=scene.flume.width)
 
     def _list_widths(self, parts):
         """Static list widths: the longest list of the members' initial particles
