@@ -377,12 +377,6 @@ def box_table(trajectory: Trajectory, zb0: float, t_end: float):
 
 
 # -- one interFoam run --------------------------------------------------------------------
-def read_series(path: Path) -> np.ndarray:
-    """A function object's .dat file: (n, 2) time and value."""
-    rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    return np.array([[float(r[0]), float(r[1])] for r in rows])
-
-
 def interfoam_run(env, scene, mesh: Mesh, t_tab, D_tab, t_end: float, max_dt: float, turbulence: str,
                   keep: Path | None = None) -> dict:
     """Build and run one case; return the gauges (every step), the water volume, the fields
@@ -391,20 +385,47 @@ def interfoam_run(env, scene, mesh: Mesh, t_tab, D_tab, t_end: float, max_dt: fl
     with tempfile.TemporaryDirectory() as d:
         root = Path(d) if keep is None else keep
         write_case(root, mesh, scene, t_tab, D_tab, t_end, max_dt, turbulence)
-        setup = 0.0
-        for tool in ("blockMesh", "topoSet", "setFields"):
-            setup += foam(env, root, tool)[0]
+        setup = prepare(env, root)
         wall, cpu, log = foam(env, root, "interFoam")
         (root / "log.interFoam").write_text(log)
-        pp = root / "postProcessing"
-        gauges = {x: read_series(pp / name / "0" / "volFieldValue.dat") for name, x in gauge_zones(scene).items()}
-        water = read_series(pp / "water" / "0" / "volFieldValue.dat")
-        cells = mesh.cells()
-        n = len(cells["col"])
-        times = sorted((p for p in root.iterdir() if is_time(p.name) and float(p.name) > 0), key=lambda p: float(p.name))
-        fields = {float(p.name): read_alpha(p / "alpha.water", n) for p in times if (p / "alpha.water").exists()}
-    return {"gauges": gauges, "water": water, "fields": fields, "cells": cells, "wall_s": wall, "cpu_s": cpu,
-            "setup_s": setup, "steps": steps_of(log)}
+        return {**read_outputs(root, scene, mesh), "wall_s": wall, "cpu_s": cpu, "setup_s": setup,
+                "steps": steps_of(log)}
+
+
+def prepare(env, root: Path) -> float:
+    """Mesh, zones and the initial water: the utilities' wall seconds."""
+    return sum(foam(env, root, tool)[0] for tool in ("blockMesh", "topoSet", "setFields"))
+
+
+def read_series(path: Path) -> np.ndarray:
+    """A function object's .dat file: (n, 2) time and value."""
+    rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    return np.array([[float(r[0]), float(r[1])] for r in rows])
+
+
+def read_restarted_series(folder: Path) -> np.ndarray:
+    """A function object's records over every (re)start folder (postProcessing/<name>/<start>/):
+    each restart's rows replace the earlier rows after its start."""
+    starts = sorted((p for p in folder.iterdir() if is_time(p.name)), key=lambda p: float(p.name))
+    rows = np.zeros((0, 2))
+    for p in starts:
+        rows = np.concatenate([rows[rows[:, 0] <= float(p.name) + 1e-12], read_series(p / "volFieldValue.dat")])
+    return rows
+
+
+def read_outputs(root: Path, scene, mesh: Mesh, every: float | None = WRITE_DT) -> dict:
+    """The gauges and the water volume (every step) and alpha at every written time that is
+    a multiple of `every` (none when `every` is None)."""
+    pp = root / "postProcessing"
+    gauges = {x: read_restarted_series(pp / name) for name, x in gauge_zones(scene).items()}
+    water = read_restarted_series(pp / "water")
+    cells = mesh.cells()
+    n = len(cells["col"])
+    times = sorted((p for p in root.iterdir() if is_time(p.name) and float(p.name) > 0), key=lambda p: float(p.name))
+    on_grid = lambda s: abs(s / every - round(s / every)) < 1e-6  # noqa: E731
+    fields = {float(p.name): read_alpha(p / "alpha.water", n) for p in times
+              if every is not None and (p / "alpha.water").exists() and on_grid(float(p.name))}
+    return {"gauges": gauges, "water": water, "fields": fields, "cells": cells}
 
 
 def gauge_eta(run: dict, scene, mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
