@@ -145,7 +145,7 @@ def main() -> None:
     out = earlier(name)
     out["stalls"] = {**out.get("stalls", {}), **stalls(models)}
     out.update({"mu": pj.from_name(CASES["II"]).box.friction, "resolution": a.resolution, "t_end": a.t_end,
-                "paper_case_III_faces_at_0.4_s": PAPER["III"]["force_normal"]})
+                "paper_case_III_faces_at_0.4_s": PAPER[CASES["III"]]["force_normal"]})
     write(name, out)
     cases = out.setdefault("cases", {})
     for case in a.cases.split(","):
