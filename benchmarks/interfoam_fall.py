@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import os
 import re
 import resource
@@ -58,8 +59,14 @@ from plungerjax.scene import CASES
 
 BOX_TIMES = (0.1, 0.15, 0.2, 0.25, 0.3)  # [s] where the box bottom is compared (as motion_swap.py)
 FALL_WRITE_DT = 0.002  # [s] fields written during the free fall: the restart point is at most this before the stop
-ACCELERATION_RELAXATION = 0.5  # the body's acceleration under-relaxed within a step's outer correctors
-OUTER_CORRECTORS = 3  # PIMPLE outer correctors, the mesh moved in each: the body-flow iteration per step
+# The body-flow iteration of a step (PIMPLE outer correctors, the mesh moved in each, the body's
+# acceleration under-relaxed by r) converges where |1 - r (1 + m_a / m)| < 1: with the squeeze
+# film's added mass rho L^3 / (3 gap), 50 kg/m at 6.6 mm against the box's 13.3, r = 0.5 diverged
+# there (measured, 10 x 5 mm cells); r = 0.2 holds to m_a / m = 9 (a 2.8 mm gap; the free fall
+# ends at one cell, 5 mm or more), six correctors bring the slam's error (m_a / m ~ 1.2) to 3%.
+ACCELERATION_RELAXATION = 0.2
+OUTER_CORRECTORS = 6
+MAX_SPEED = 5.0  # [m/s] a box faster than this has diverged (free fall from the start reaches ~0.8)
 NAME = "interfoam_plunger"
 SLAM_WINDOW = 0.05  # [s] after the box bottom reaches the still-water level: where the slam's end is read
 
@@ -84,7 +91,8 @@ displacementLayeredMotionCoeffs {{ regions {{
     inertia = mass * (mesh.L ** 2 + mesh.B ** 2) / 12.0
     com = (mesh.L / 2, mesh.zb0 + mesh.B / 2, thickness / 2)
     body = f"""type sixDoFRigidBodyDisplacement; mass {mass:.10g};
-    centreOfMass ({com[0]:.10g} {com[1]:.10g} {com[2]:.10g}); momentOfInertia ({inertia:.6g} {inertia:.6g} {inertia:.6g});
+    centreOfMass ({com[0]:.10g} {com[1]:.10g} {com[2]:.10g});
+    momentOfInertia ({inertia:.6g} {inertia:.6g} {inertia:.6g});
     velocity (0 0 0); rho rho; report on; accelerationRelaxation {ACCELERATION_RELAXATION}; accelerationDamping 1;
     constraints {{ maxIterations 500;
       vertical {{ sixDoFRigidBodyMotionConstraint line; centreOfRotation ({com[0]:.10g} {com[1]:.10g} {com[2]:.10g});
@@ -124,9 +132,10 @@ def hold_box(root: Path, start: str, t_tab, D_tab) -> None:
 
 
 # -- running it in two stages ------------------------------------------------------------
-def parse_body(line: str, state: dict) -> None:
+def parse_body(line: str, state: dict) -> bool:
     """One log line into the running body state: the time, then the centre of mass and the
-    linear velocity (the last print of a step is its converged state)."""
+    linear velocity (the last print of a step is its converged state). True when a
+    velocity line completed a row."""
     if line.startswith("Time = "):
         state["t"] = float(line.split()[2])
     elif "Centre of mass:" in line:
@@ -134,6 +143,8 @@ def parse_body(line: str, state: dict) -> None:
     elif "Linear velocity:" in line:
         state["w"] = float(line.split("(")[1].split()[1])
         state["rows"][state["t"]] = (state["y"], state["w"])
+        return True
+    return False
 
 
 def run_free_fall(env, root: Path, y_stop: float) -> tuple[dict, float, float, str]:
@@ -144,13 +155,20 @@ def run_free_fall(env, root: Path, y_stop: float) -> tuple[dict, float, float, s
     p = subprocess.Popen(["interFoam", "-case", str(root)], env=env, stdout=subprocess.PIPE,
                          stderr=subprocess.STDOUT, text=True)
     state, log = {"t": 0.0, "y": None, "w": None, "rows": {}}, []
+    diverged = None
     for line in p.stdout:
         log.append(line)
-        parse_body(line.strip(), state)
-        if state["y"] is not None and state["y"] <= y_stop and state["t"] in state["rows"]:
+        if not parse_body(line.strip(), state):
+            continue
+        if not (abs(state["w"]) < MAX_SPEED and math.isfinite(state["y"])):
+            diverged = (f"at t = {state['t']:g} s the box's velocity is {state['w']:g} m/s "
+                        "(the body-flow iteration diverged)")
+        if diverged or state["y"] <= y_stop:
             p.terminate()
             break
     p.wait()
+    if diverged:
+        raise RuntimeError(f"interFoam (free box): {diverged}:\n{''.join(log[-40:])}")
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     text = "".join(log)
