@@ -38,6 +38,7 @@ fails before any work, naming the parameter.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time as _time
 from dataclasses import dataclass, field
@@ -106,6 +107,77 @@ def misfit(sim_time, sim_eta, target: Target, offset) -> jax.Array:
     return jnp.sum(r * r) / (jnp.sum(target.mask) * r.shape[1]) / LOSS_SCALE
 
 
+class BodyTarget(eqx.Module):
+    """A record of the box's bottom: its times (n_b,) and z (n_b,) [m], the mask of the
+    samples inside the window (and the run, for every offset), and the record's noise [m].
+    The residuals are taken at the record's own samples, the simulation interpolated to
+    them: a box record is sparse (e.g. 25 Hz) and the box accelerates, so the record
+    interpolated to the simulation's times would be off by g dt^2 / 8 (2 mm at 25 Hz)."""
+
+    time: jax.Array
+    z: jax.Array
+    mask: jax.Array  # (n_b,) 1 inside the window
+    sigma: float = eqx.field(static=True)
+
+
+def body_residuals(sim_time, sim_z, body: BodyTarget, offset) -> jax.Array:
+    """z(t_j - tau) - z_j [m] at the record's samples inside the window (the record's
+    clock reads t + tau when the simulation's reads t)."""
+    return (jnp.interp(body.time - offset, sim_time, sim_z) - body.z) * body.mask
+
+
+def normalised_residuals(sim_time, obs, target: Target | None, body: BodyTarget | None, offset,
+                         gauge_sigma: float | None) -> jax.Array:
+    """Every residual over its record's noise (dimensionless): the gauges' (weighted as in
+    `weighted_residuals`) over gauge_sigma, then the box's over its sigma."""
+    parts = []
+    if target is not None:
+        parts.append(weighted_residuals(sim_time, obs.eta, target, offset).ravel() / gauge_sigma)
+    if body is not None:
+        parts.append(body_residuals(sim_time, obs.z, body, offset) / body.sigma)
+    return jnp.concatenate(parts)
+
+
+def residual_count(target: Target | None, body: BodyTarget | None) -> int:
+    n = 0
+    if target is not None:
+        n += int(np.asarray(target.mask).sum()) * int(np.count_nonzero(np.asarray(target.weights)))
+    if body is not None:
+        n += int(np.asarray(body.mask).sum())
+    return n
+
+
+def make_body_target(body, sim_time: np.ndarray, window, offset_bounds, sigma: float, flume_height: float,
+                     dtype=jnp.float64) -> BodyTarget:
+    """Check a box record (a `Trajectory`: time, z of the box bottom [m]) against the run
+    and build the BodyTarget; errors name the record and what is wrong."""
+    source = "body records"
+    if isinstance(body, (str, os.PathLike)):
+        from .trajectory import Trajectory
+
+        source, body = str(body), Trajectory.read(body)
+    t_rec, z_rec = np.asarray(body.time, float), np.asarray(body.z, float)
+    if not (np.all(np.isfinite(t_rec)) and np.all(np.isfinite(z_rec))):
+        raise RecordError(source, "NaN/Inf in the box record")
+    if np.any(np.diff(t_rec) <= 0):
+        raise RecordError(source, "the box record's times must increase")
+    if z_rec.max() > flume_height or z_rec.min() < -0.01:
+        raise RecordError(source, f"box bottom z from {z_rec.min():g} to {z_rec.max():g}: expected metres above the "
+                                  f"flume bottom, 0 to {flume_height:g} m (millimetres? divide by 1000)")
+    if not (isinstance(sigma, (int, float)) and sigma > 0 and math.isfinite(sigma)):
+        raise SceneError("body_noise", sigma, "> 0 m (the box record's noise sigma: it weights the record)")
+    lo_off, hi_off = offset_bounds
+    t0, t1 = (float(sim_time[0]), float(sim_time[-1])) if window is None else map(float, window)
+    # record samples whose simulated times t_j - tau stay inside the run and the window for every offset
+    mask = ((t_rec - hi_off >= max(t0, float(sim_time[0])) - 1e-9)
+            & (t_rec - lo_off <= min(t1, float(sim_time[-1])) + 1e-9))
+    if mask.sum() < 2:
+        raise RecordError(source, f"the box record covers t = {t_rec[0]:g} to {t_rec[-1]:g} s; the window is {t0:g} "
+                                  f"to {t1:g} s: no overlap of two or more output times")
+    return BodyTarget(time=jnp.asarray(t_rec, dtype), z=jnp.asarray(z_rec, dtype), mask=jnp.asarray(mask, dtype),
+                      sigma=float(sigma))
+
+
 def make_target(records, sim_time: np.ndarray, window, offset_bounds, weights=None, dtype=jnp.float64) -> Target:
     """Check the records against the run and build the Target; errors name what is wrong."""
     t_rec = np.asarray(records.time, float)
@@ -152,6 +224,42 @@ class Calibration:
     start: dict = field(default_factory=dict)
     standard_error: dict | None = None  # {name: sigma} (`uncertainty`), in the parameters' units
     noise: float | None = None  # [m] the record noise sigma the standard errors assume
+    body_noise: float | None = None  # [m] the box record's noise (body_records)
+    loss_units: str = "cm^2"  # "chi^2 per residual" with a box record
+    identifiability: Identifiability | None = None  # the standard errors at the start, where the noise is known
+
+
+def default_max_standard_error(name: str, start: float) -> float:
+    """Half the parameter's start value (the offset: 0.01 s)."""
+    return 0.01 if name == "offset" else 0.5 * abs(start)
+
+
+@dataclass
+class Identifiability:
+    """What the records can tell before any fit: the Gauss-Newton standard errors at the
+    start values, for the records' noise, and the largest each parameter may have."""
+
+    start: dict
+    standard_error: dict
+    max_standard_error: dict
+    n_residuals: int
+    gauge_noise: float | None
+    body_noise: float | None
+
+    def describe(self) -> str:
+        noise = ", ".join(f"{k} {v * 1e3:g} mm" for k, v in (("gauges", self.gauge_noise), ("box", self.body_noise))
+                          if v is not None)
+        rows = [f"  {n} = {self.start[n]:.6g}: standard error +- {e:.3g} (at most {self.max_standard_error[n]:.3g})"
+                + ("" if e <= self.max_standard_error[n] else "  <- not identifiable from these records")
+                for n, e in self.standard_error.items()]
+        return f"identifiability ({self.n_residuals} residuals; noise {noise}):\n" + "\n".join(rows)
+
+    def refuse(self) -> None:
+        for n, e in self.standard_error.items():
+            if not e <= self.max_standard_error[n]:
+                raise SceneError(f"standard_error.{n}", round(e, 6),
+                                 f"<= {self.max_standard_error[n]:.3g} (max_standard_error): these records cannot pin "
+                                 f"{n} near {self.start[n]:g}; add records (the box's: body_records) or force the fit")
 
 
 def canonical_params(names) -> list[str]:
@@ -185,7 +293,8 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
               max_iter: int = 30, gtol: float = 1e-4, rtol: float = 1e-9, window=None, weights=None,
               progress: bool | None = None, trajectory=None, base_params=None,
               checkpoint=True, uncertainty: bool | float = False, gradient: str = "reverse",
-              smoothing: float = 0.1) -> Calibration:
+              smoothing: float = 0.1, body_records=None, body_noise: float | None = None,
+              max_standard_error: dict | None = None, force: bool = False, dry_run: bool = False):
     """Fit `params` of `scene` run by `solver` to gauge `records` (io.Records); see the
     module docstring. start: {name: initial value} (default: the scene's, offset 0);
     bounds: {name: (lo, hi)} (default BOUNDS); plan: default `plan(scene, solver)`.
@@ -198,7 +307,15 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     compile (forward mode through the run; with `gradient="central"`, the Jacobian by
     central differences of the same half-widths).
     gradient: "reverse" (the exact derivative) or "central" (the box-filtered misfit's, of
-    relative half-width `smoothing`; offset: `smoothing` x 0.01 s; module docstring)."""
+    relative half-width `smoothing`; offset: `smoothing` x 0.01 s; module docstring).
+    body_records: a record of the box bottom (a `Trajectory`: time, z [m]), alone
+    (records=None) or with the gauges, its noise `body_noise` [m] (then the gauges' noise
+    is `uncertainty`, required with both); the clock offset is shared.
+    Identifiability: wherever every record's noise is known, the standard errors at the
+    start are computed before any fit (`identifiability`); a parameter whose error exceeds
+    max_standard_error[name] (default: half its start value; offset 0.01 s) is refused with
+    a SceneError naming it and the number, unless `force`. dry_run: return that
+    `Identifiability` and fit nothing."""
     from .io import Result
     from .plan import plan as make_plan
     from .simulate import checkpoint_interval, rollout
@@ -228,14 +345,27 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         lo, hi = bounds[n]
         if not lo < v < hi:
             raise SceneError(f"start.{n}", v, f"inside the bounds ({lo:g}, {hi:g})")
-    if not set(np.round(np.asarray(records.x, float), 6)) >= set(np.round(np.asarray(scene.gauges.x, float), 6)):
-        raise RecordError(records.source or "records", f"gauges at x = {list(np.asarray(records.x))} m; "
-                                                       f"the scene's: {list(scene.gauges.x)}")
-    if not np.all(np.isfinite(np.asarray(records.eta))):
-        raise RecordError(records.source or "records", "NaN/Inf in eta")
+    if records is None and body_records is None:
+        raise SceneError("records", None, "gauge records, a box record (body_records), or both")
+    if records is not None:
+        if not set(np.round(np.asarray(records.x, float), 6)) >= set(np.round(np.asarray(scene.gauges.x, float), 6)):
+            raise RecordError(records.source or "records", f"gauges at x = {list(np.asarray(records.x))} m; "
+                                                           f"the scene's: {list(scene.gauges.x)}")
+        if not np.all(np.isfinite(np.asarray(records.eta))):
+            raise RecordError(records.source or "records", "NaN/Inf in eta")
+    gauge_sigma = None if isinstance(uncertainty, bool) else float(uncertainty)
+    if gauge_sigma is not None and not (gauge_sigma > 0 and math.isfinite(gauge_sigma)):
+        raise SceneError("noise", gauge_sigma, "> 0 m (the gauge records' noise sigma)")
+    if body_records is not None and records is not None and gauge_sigma is None:
+        raise SceneError("noise", None, "> 0 m: the gauge records' noise sigma, which weighs them against the box "
+                                        "record's (body_noise)")
     sol = get_solver(solver, scene, plan, trajectory=trajectory)
     sim_time = np.arange(plan.n_outputs + 1) * plan.output_dt
-    target = make_target(records, sim_time, window, bounds.get("offset", (0.0, 0.0)), weights, dtype)
+    offsets = bounds.get("offset", (0.0, 0.0))
+    target = None if records is None else make_target(records, sim_time, window, offsets, weights, dtype)
+    body = None if body_records is None else make_body_target(body_records, sim_time, window, offsets, body_noise,
+                                                              scene.flume.height, dtype)
+    n_res = residual_count(target, body)
     sim_time_j = jnp.asarray(sim_time, dtype)
 
     def physical(u):
@@ -252,10 +382,43 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     def offset_of(p):
         return p.get("offset", jnp.zeros((), dtype))
 
+    def loss_of(obs, p):
+        if body is None:  # the gauges alone: J in cm^2
+            return misfit(sim_time_j, obs.eta, target, offset_of(p))
+        r = normalised_residuals(sim_time_j, obs, target, body, offset_of(p), gauge_sigma)
+        return jnp.sum(r * r) / n_res  # chi^2 per residual
+
     def loss_u(u):
         p = physical(u)
         obs = run(p)
-        return misfit(sim_time_j, obs.eta, target, offset_of(p)), obs
+        return loss_of(obs, p), obs
+
+    def chi(p):  # every residual over its noise
+        return normalised_residuals(sim_time_j, run(p), target, body, offset_of(p), gauge_sigma)
+
+    def widths_at(values):  # central differences' half-widths (gradient="central") or None (forward mode)
+        return None if gradient == "reverse" else {n: smoothing * (values[n] if LOG_SCALED[n] else 0.01)
+                                                    for n in names}
+
+    limits_given = {ALIASES.get(k, k): float(v) for k, v in (max_standard_error or {}).items()}
+    for k, v in limits_given.items():
+        if k not in names or not v > 0:
+            raise SceneError(f"max_standard_error.{k}", v, f"> 0, for one of the fitted parameters {names}")
+    ident = None
+    if body is not None or gauge_sigma is not None:
+        p_start = {n: jnp.asarray(p0[n], dtype) for n in names}
+        se0, _ = standard_errors(chi, p_start, n_res, 1.0, widths_at(p0))
+        limits = {n: limits_given.get(n, default_max_standard_error(n, p0[n])) for n in names}
+        ident = Identifiability(start=p0, standard_error=se0, max_standard_error=limits, n_residuals=n_res,
+                                gauge_noise=gauge_sigma, body_noise=None if body is None else body.sigma)
+        if progress is not False:
+            print(ident.describe(), file=sys.stderr, flush=True)
+        if dry_run:
+            return ident
+        if not force:
+            ident.refuse()
+    elif dry_run:
+        raise SceneError("noise", None, "> 0 m: the records' noise, which the standard errors need (dry run)")
 
     u = {n: to_unbounded(n, jnp.asarray(p0[n], dtype), bounds[n]) for n in names}
     opt = _optimizer(optimizer, learning_rate)
@@ -268,6 +431,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     history = {"loss": [], **{n: [] for n in names}, **{"grad_" + n: [] for n in names}}
     t0 = _time.perf_counter()
     show = sys.stderr.isatty() if progress is None else progress
+    units = "cm^2" if body is None else "chi^2 per residual"
     stopped, prev, g0, known = "max_iter", None, None, None
     for it in range(max_iter + 1):
         value, grad, obs = evaluate(u) if known is None else known
@@ -289,7 +453,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
                                      "in this window)")
         if show:
             line = " ".join(f"{n}={p[n]:.6g}" for n in names)
-            print(f"calibrate: iter {it:3d}  loss {float(value):.6g} cm^2  |grad|/|grad0| {gnorm / g0:.3g}  {line}"
+            print(f"calibrate: iter {it:3d}  loss {float(value):.6g} {units}  |grad|/|grad0| {gnorm / g0:.3g}  {line}"
                   f"  ({_time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
         if gnorm <= gtol * g0:
             stopped = "gtol"
@@ -310,31 +474,40 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         obs = jax.jit(run)(physical(u))
     result = Result.from_observations(obs, scene, plan, solver)  # the run at `fitted`
     stderr, noise = None, None
-    if uncertainty is not False:
+    if body is not None:  # every record's noise is known: chi's errors
+        stderr, _ = standard_errors(chi, physical(u), n_res, 1.0, widths_at(fitted))
+        noise = gauge_sigma
+    elif uncertainty is not False:
         def scaled_residuals(p):
             return weighted_residuals(sim_time_j, run(p).eta, target, offset_of(p))
 
-        noise = None if uncertainty is True else float(uncertainty)
-        widths = None if gradient == "reverse" else {n: smoothing * (fitted[n] if LOG_SCALED[n] else 0.01)
-                                                     for n in names}
-        stderr, noise = standard_errors(scaled_residuals, physical(u), target, noise, widths)
+        stderr, noise = standard_errors(scaled_residuals, physical(u), target, gauge_sigma, widths_at(fitted))
     wall = _time.perf_counter() - t0
     return Calibration(values=fitted, history={k: np.asarray(v) for k, v in history.items()},
                        gradient={n: history["grad_" + n][-1] for n in names}, result=result,
                        loss=history["loss"][-1], iterations=len(history["loss"]) - 1, wall_s=wall,
-                       stopped=stopped, start=p0, standard_error=stderr, noise=noise)
+                       stopped=stopped, start=p0, standard_error=stderr, noise=noise,
+                       body_noise=None if body is None else body.sigma,
+                       loss_units=units, identifiability=ident)
 
 
-def standard_errors(residuals, p: dict, target: Target, noise: float | None = None,
+def identifiability(scene, solver: str, records, params=("friction",), **kw) -> Identifiability:
+    """The standard errors each parameter would get from these records and their noise
+    (`uncertainty` for the gauges, `body_noise` for a box record), at the start values,
+    before any fit: `calibrate(..., dry_run=True)`."""
+    return calibrate(scene, solver, records, params, dry_run=True, **kw)
+
+
+def standard_errors(residuals, p: dict, target: Target | int, noise: float | None = None,
                     widths: dict | None = None) -> tuple[dict, float]:
     """Gauss-Newton (Cramer-Rao) standard errors of fitted parameters p {name: value}:
     Cov = sigma^2 (A^T A)^-1, A = d r / d p the Jacobian of the residuals r(p) (metres,
     `weighted_residuals`) at p, by forward mode (one pass per parameter). sigma: the
     records' noise [m]; None: the residual RMS with n - n_p degrees of freedom (n the
-    residuals inside the window). widths: {name: h} to take A by central differences of
+    residuals inside the window; `target` may be that count). widths: {name: h} to take A by central differences of
     half-width h instead (the Jacobian of the box-filtered residuals). Returns
-    ({name: sigma_name}, sigma). A parameter the records do not constrain has an error as
-    large as its range."""
+    ({name: sigma_name}, sigma). A parameter the records do not depend on has an infinite
+    error."""
     r = jax.jit(residuals)  # one compile for every call below (unjitted, a run would go op by op)
     if widths is None:
         jac = jax.jit(jax.jacfwd(residuals))(p)
@@ -342,12 +515,26 @@ def standard_errors(residuals, p: dict, target: Target, noise: float | None = No
         jac = {n: (r({**p, n: p[n] + h}) - r({**p, n: p[n] - h})) / (2 * h) for n, h in widths.items()}
     names = list(p)
     a = np.stack([np.asarray(jac[n], float).ravel() for n in names], axis=1)
-    n_res = int(np.asarray(target.mask).sum()) * int(np.count_nonzero(np.asarray(target.weights)))
+    n_res = target if isinstance(target, int) else residual_count(target, None)
     if noise is None:
         res = np.asarray(r(p), float).ravel()
         noise = float(np.sqrt(np.sum(res**2) / max(n_res - len(names), 1)))
-    cov = noise**2 * np.linalg.pinv(a.T @ a)
-    return {n: float(np.sqrt(max(cov[i, i], 0.0))) for i, n in enumerate(names)}, noise
+    return dict(zip(names, _errors_from_jacobian(a, noise), strict=True)), noise
+
+
+def _errors_from_jacobian(a: np.ndarray, noise: float) -> list[float]:
+    """sqrt(diag(sigma^2 (A^T A)^-1)); inf for a parameter the residuals do not depend on
+    (a zero column) and for all where A^T A is singular (parameters that trade off exactly)."""
+    fisher = a.T @ a
+    if np.any(np.diag(fisher) == 0.0) or np.linalg.cond(fisher) > 1e14:
+        zero = np.diag(fisher) == 0.0
+        if not zero.all() and np.linalg.cond(fisher[np.ix_(~zero, ~zero)]) <= 1e14:
+            sub = _errors_from_jacobian(a[:, ~zero], noise)
+            it = iter(sub)
+            return [math.inf if z else next(it) for z in zero]
+        return [math.inf] * a.shape[1]
+    cov = noise**2 * np.linalg.inv(fisher)
+    return [float(np.sqrt(max(cov[i, i], 0.0))) for i in range(a.shape[1])]
 
 
 def _tree_norm(tree) -> jax.Array:
@@ -477,11 +664,13 @@ def write_calibration(fit: Calibration, path):
                 g[n].attrs["standard_error"] = fit.standard_error[n]
         if fit.noise is not None:
             g.attrs["noise_m"] = fit.noise
+        if fit.body_noise is not None:
+            g.attrs["body_noise_m"] = fit.body_noise
         g.attrs.update(loss=fit.loss, iterations=fit.iterations, wall_s=fit.wall_s, stopped=fit.stopped)
         h = f.create_group("history")
         for k, v in fit.history.items():
             h.create_dataset(k, data=np.asarray(v))
-        h["loss"].attrs["units"] = "cm^2"
+        h["loss"].attrs["units"] = fit.loss_units
         write_result_into(f.create_group("run"), fit.result)
     return path
 

@@ -195,7 +195,14 @@ def cmd_calibrate(args) -> int:
     scene = load(args.case)
     if args.t_end is not None:
         scene = scene.replace(run=dataclasses.replace(scene.run, t_end=args.t_end))
-    records = read_records(args.records, scene.gauges.x)
+    if args.records is None and args.body_records is None:
+        raise SceneError("--records", None, "gauge records, --body-records, or both")
+    records = None if args.records is None else read_records(args.records, scene.gauges.x)
+    body = None
+    if args.body_records is not None:
+        from .trajectory import Trajectory
+
+        body = Trajectory.read(args.body_records)
     window = None
     if args.window:
         try:
@@ -208,12 +215,20 @@ def cmd_calibrate(args) -> int:
                     optimizer=args.optimizer, max_iter=args.max_iter, window=window,
                     progress=not args.quiet, checkpoint=_checkpoint_arg(args.checkpoint),
                     uncertainty=False if args.noise is None else args.noise, gradient=args.gradient,
-                    smoothing=args.smoothing)
+                    smoothing=args.smoothing, body_records=body, body_noise=args.body_noise,
+                    max_standard_error=_parse_pairs(args.max_standard_error, "--max-standard-error"),
+                    force=args.force, dry_run=args.dry_run)
+    if args.dry_run:
+        print(fit.describe())
+        return 0
     path = write_calibration(fit, Path(args.out) / f"{scene.name}-calibration.h5")
     print(f"wrote {path}")
-    print(f"stopped: {fit.stopped} after {fit.iterations} iterations, loss {fit.loss:.6g} cm^2, {fit.wall_s:.1f} s")
+    print(f"stopped: {fit.stopped} after {fit.iterations} iterations, loss {fit.loss:.6g} {fit.loss_units}, "
+          f"{fit.wall_s:.1f} s")
     if fit.standard_error is not None:
-        print(f"standard errors for {fit.noise * 1e3:g} mm record noise: "
+        noise = ", ".join(f"{k} {v * 1e3:g} mm" for k, v in (("gauges", fit.noise), ("box", fit.body_noise))
+                          if v is not None)
+        print(f"standard errors for record noise {noise}: "
               + ", ".join(f"{n} +- {e:.3g}" for n, e in fit.standard_error.items()))
     print(" ".join(f"{n}={v:.6g}" for n, v in fit.values.items()))
     return 0
@@ -365,9 +380,18 @@ def parser() -> argparse.ArgumentParser:
 
     k = sub.add_parser("calibrate", help="fit mu and/or alpha to gauge records by gradient descent")
     k.add_argument("case", help=case_help)
-    k.add_argument("--solver", choices=("rans", "sph"), default="rans")
+    k.add_argument("--solver", choices=SOLVERS, default="rans")
     k.add_argument("--param", required=True, help="parameters to fit: mu, alpha, offset (comma list)")
-    k.add_argument("--records", required=True, metavar="FILE", help="gauge records (CSV time,x1,x2,... or results .h5)")
+    k.add_argument("--records", metavar="FILE", help="gauge records (CSV time,x1,x2,... or results .h5)")
+    k.add_argument("--body-records", metavar="FILE",
+                   help="a record of the box bottom: time,z CSV [s, m] or a results .h5 (its /body)")
+    k.add_argument("--body-noise", type=float, metavar="SIGMA", help="the box record's noise [m] (with --body-records)")
+    k.add_argument("--dry-run", action="store_true",
+                   help="print each parameter's standard error from these records and noise; fit nothing")
+    k.add_argument("--max-standard-error", metavar="PAIRS",
+                   help="refuse a fit whose standard error at the start exceeds these, e.g. mu=0.1 "
+                        "(default: half the start value; offset 0.01 s)")
+    k.add_argument("--force", action="store_true", help="fit even a parameter the records cannot pin")
     k.add_argument("--start", metavar="PAIRS", help="initial values, e.g. mu=0.2,alpha=0.02")
     k.add_argument("--window", metavar="T0:T1", help="time window of the misfit [s]")
     k.add_argument("--optimizer", choices=("lbfgs", "adam"), default="lbfgs")

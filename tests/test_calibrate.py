@@ -204,3 +204,83 @@ def test_sph_twin_recovers_alpha_through_the_box_impact():
     the wrong sign at 0.02 and the fit stops at its first line search; gradient="central"
     recovers 0.0702 there (calibrate/twins.py --study sph-alpha-box)."""
     _twin("sph", _twin_scene(0.01, 0.2, 0.2, height=0.3), "alpha", 0.07, 0.02)
+
+
+# -- box records and identifiability (the still-water box: friction acts, runs are cheap) ---
+def _box_twin_scene(t_end=0.4):
+    scene = pj.from_name("L10H18P3")
+    return scene.replace(run=dataclasses.replace(scene.run, t_end=t_end, resolution="coarse", precision="float64"))
+
+
+def _box_record(scene, plan, mu, sigma, rate=25.0, seed=0):
+    """The box bottom at mu, sampled at `rate` Hz with Gaussian noise sigma [m]."""
+    from plungerjax.simulate import simulate
+    from plungerjax.trajectory import Trajectory
+
+    ref = simulate(scene, "hydrostatic", scene.params().replace(friction=mu), plan, progress=False)
+    t = np.arange(0.0, scene.run.t_end + 1e-9, 1.0 / rate)
+    z = np.interp(t, np.asarray(ref.body.time), np.asarray(ref.body.z))
+    z = z + sigma * np.random.default_rng(seed).standard_normal(t.size)
+    return Trajectory.from_arrays(t, z, "twin box record")
+
+
+def _deep_scene(depth=0.30, t_end=0.6):
+    return pj.Scene(name="deep", flume=pj.Flume(length=1.0, height=depth + 0.2), water=pj.Water(depth=depth),
+                    box=pj.Box(length=0.1, start=0.03), gauges=pj.Gauges((0.4,)),
+                    run=pj.RunSettings(t_end=t_end, resolution="coarse", precision="float64"))
+
+
+def test_a_box_record_pins_the_side_wall_friction(capsys):
+    """The paper's box falling through 0.30 m of still water (side-wall friction grows with
+    the depth), a record of its bottom at mu = 0.66 (1 mm noise, 25 Hz): before fitting, the
+    standard error of mu at the start 0.2 is under the default limit (half of 0.2); the fit
+    from 0.2 recovers mu within 5% and within three standard errors, at a misfit of the
+    noise's size (chi^2 per residual ~ 1)."""
+    jax.config.update("jax_enable_x64", True)
+    scene = _deep_scene()
+    plan = pj.plan(scene, "hydrostatic", friction_model="sidewall")
+    body = _box_record(scene, plan, 0.66, 1e-3)
+    from plungerjax.calibrate import identifiability
+
+    ident = identifiability(scene, "hydrostatic", None, "mu", start={"mu": 0.2}, plan=plan, body_records=body,
+                            body_noise=1e-3, progress=False)
+    assert 0 < ident.standard_error["friction"] < ident.max_standard_error["friction"] == 0.5 * 0.2
+    fit = calibrate(scene, "hydrostatic", None, "mu", start={"mu": 0.2}, plan=plan, body_records=body,
+                    body_noise=1e-3, max_iter=15, progress=True)
+    mu, se = fit.values["friction"], fit.standard_error["friction"]
+    assert abs(mu - 0.66) <= 0.05 * 0.66 and abs(mu - 0.66) <= 3 * se
+    assert fit.loss_units == "chi^2 per residual" and 0.3 < fit.loss < 3.0
+    assert "identifiability" in capsys.readouterr().err
+
+
+def test_records_that_cannot_pin_a_parameter_are_refused_before_fitting():
+    """Case III's still-water box (side-wall friction) is down by 0.25 s: its record cannot
+    pin mu from 0.2 and the fit refuses with the number. The excess model presses it on no
+    wall: mu changes nothing, its standard error is infinite, the fit refuses (forced, the
+    zero gradient is the error). A box record in millimetres, one without its noise, and
+    gauge records without theirs beside a box record are clear errors."""
+    jax.config.update("jax_enable_x64", True)
+    scene = _box_twin_scene()
+    plan = pj.plan(scene, "hydrostatic", friction_model="sidewall")
+    body = _box_record(scene, plan, 0.66, 1e-3)
+    # Case III's still-water box reaches the bottom by 0.25 s: 1 mm at 25 Hz gives mu +- 0.2 from 0.2
+    with pytest.raises(SceneError, match=r"standard_error.friction = 0.19.*<= 0.1"):
+        calibrate(scene, "hydrostatic", None, "mu", start={"mu": 0.2}, plan=plan, body_records=body, body_noise=1e-3,
+                  progress=False)
+    excess = pj.plan(scene, "hydrostatic")
+    with pytest.raises(SceneError, match="standard_error.friction.*cannot pin friction"):
+        calibrate(scene, "hydrostatic", None, "mu", plan=excess, body_records=body, body_noise=1e-3, progress=False)
+    with pytest.raises(SceneError, match="gradient is exactly 0"):
+        calibrate(scene, "hydrostatic", None, "mu", plan=excess, body_records=body, body_noise=1e-3, progress=False,
+                  force=True)
+    from plungerjax.trajectory import Trajectory
+
+    mm = Trajectory.from_arrays(np.asarray(body.time), np.asarray(body.z) * 1e3, "box_mm.csv")
+    with pytest.raises(RecordError, match="box bottom z from .* to 210.*millimetres"):
+        calibrate(scene, "hydrostatic", None, "mu", plan=plan, body_records=mm, body_noise=1e-3, progress=False)
+    with pytest.raises(SceneError, match="body_noise"):
+        calibrate(scene, "hydrostatic", None, "mu", plan=plan, body_records=body, progress=False)
+    t = np.asarray(body.time)
+    gauges = Records(time=t, eta=np.zeros((t.size, 2)), x=scene.gauges.x, source="g")
+    with pytest.raises(SceneError, match="noise.*weighs them"):
+        calibrate(scene, "hydrostatic", gauges, "mu", plan=plan, body_records=body, body_noise=1e-3, progress=False)

@@ -237,3 +237,45 @@ def test_the_friction_model_is_chosen_on_the_command_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["run", "L10H18P3", "--solver", "hydrostatic", "--friction-model", "glue"])
     assert e.value.code == 2 and "sidewall" in capsys.readouterr().err
+
+
+DEEP_SCENE = """name = "deep"
+[flume]
+length = 1.0
+height = 0.5
+[water]
+depth = 0.3
+[box]
+length = 0.1
+start = 0.03
+[gauges]
+x = [0.4]
+[run]
+t_end = 0.6
+resolution = "coarse"
+precision = "float64"
+"""
+
+
+def test_calibrate_from_a_box_record_checks_identifiability_first(tmp_path, capsys):
+    """A record of the box (export --body-csv of a side-wall run) drives `calibrate`:
+    --dry-run prints the standard error and fits nothing; a limit the record cannot meet
+    refuses the fit with the number; a box record without its noise is a clear error."""
+    scene = tmp_path / "deep.toml"
+    scene.write_text(DEEP_SCENE)
+    out = tmp_path / "truth"
+    assert main(["run", str(scene), "--solver", "hydrostatic", "--friction-model", "sidewall", "--out", str(out),
+                 "--quiet"]) == 0
+    body = tmp_path / "box.csv"
+    assert main(["export", str(out / "deep-hydrostatic.h5"), "--body-csv", str(body)]) == 0
+    base = ["calibrate", str(scene), "--solver", "hydrostatic", "--friction-model", "sidewall", "--param", "mu",
+            "--start", "mu=0.2", "--body-records", str(body), "--out", str(tmp_path / "fit"), "--quiet"]
+    capsys.readouterr()
+    assert main([*base, "--body-noise", "0.001", "--dry-run"]) == 0
+    text = capsys.readouterr().out
+    assert "friction = 0.2: standard error +-" in text and not (tmp_path / "fit").exists()
+    assert main([*base, "--body-noise", "0.001", "--max-standard-error", "mu=1e-6"]) == 1
+    err = capsys.readouterr().err
+    assert "standard_error.friction" in err and "<= 1e-06" in err and not (tmp_path / "fit").exists()
+    assert main(base) == 1
+    assert "body_noise" in capsys.readouterr().err
