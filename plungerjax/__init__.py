@@ -15,7 +15,8 @@ from .errors import PlungerError, RecordError, SceneError, SimulationDiverged, S
 from .io import Result, read_records, read_result, write_result
 from .params import Params
 from .plan import Plan, plan
-from .scene import CASES, TABLE1, Box, Flume, Gauges, RunSettings, Scene, Water, from_name, load
+from .scene import CASES, TABLE1, Box, Flume, Gauges, RunSettings, Scene, Water, from_name
+from .scenefile import load
 from .simulate import simulate
 
 __all__ = [

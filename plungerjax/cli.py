@@ -128,7 +128,7 @@ SWEEP_FLAGS = {"drop_height": "start", "mu": "friction", "alpha": "alpha", "dens
 
 def cmd_sweep(args) -> int:
     from .plots import plot_sweep
-    from .scene import load
+    from .scenefile import load
     from .sweep import parse_values, sweep, table1_sweep
 
     out = Path(args.out)
@@ -190,7 +190,7 @@ def cmd_calibrate(args) -> int:
     from .calibrate import calibrate, write_calibration
     from .io import read_records
     from .plan import plan
-    from .scene import load
+    from .scenefile import load
 
     scene = load(args.case)
     if args.t_end is not None:

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 
 from .body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
 from .errors import SceneError
-from .solver import Observation
+from .protocol import Observation
 
 
 class HydrostaticState(eqx.Module):

@@ -47,7 +47,7 @@ from .errors import RecordError, SceneError
 from .plan import Plan
 from .provenance import provenance
 from .scenefile import scene_from_dict, scene_to_dict
-from .solver import FORCE_NAMES
+from .protocol import FORCE_NAMES
 
 UNITS = {"time": "s", "eta": "m", "z": "m", "w": "m s^-1", "forces": "N m^-1", "water_volume": "m^2",
          "t_stop": "s", "x": "m", "enclosed_air": "m^2", "max_speed": "m s^-1", "outflow_volume": "m^2",

@@ -216,7 +216,7 @@ def figure_scene(spec: str, resolution=None, t_end=None, frames=None):
     """The scene of `spec` (test name, case I/II/III or scene file) with the run settings
     given, snapshotting the fields at the paper's figure times (when the scene names none)
     and, with `frames` = DT, every DT seconds as well (animation frames)."""
-    from .scene import load
+    from .scenefile import load
 
     scene = load(spec)
     run = scene.run

@@ -58,18 +58,10 @@ import json
 import math
 from dataclasses import dataclass
 
+from .choices import PRESETS, SOLVERS, SWITCH_CHOICES, check_switch  # noqa: F401  (the plan's names)
 from .errors import SceneError
 from .scene import NU_WATER, T_END_MAX, G, Scene
 
-SOLVERS = ("rans", "sph", "hydrostatic")  # the registry's names (solver.get_solver): the one list
-
-# Spacings [m]: "paper" is the paper's grid (dx = 5 mm, dz = 2.5 mm) and SPH lattice
-# (dp = 4 mm); "coarse" doubles them, "fine" halves them.
-PRESETS = {
-    "coarse": {"dx": 0.010, "dz": 0.005, "dp": 0.008},
-    "paper": {"dx": 0.005, "dz": 0.0025, "dp": 0.004},
-    "fine": {"dx": 0.0025, "dz": 0.00125, "dp": 0.002},
-}
 CFL_GRID = 0.5
 SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
 PAPER_DENSITY, HEAVY_EXPONENT = 1330.0, 0.75  # box speeds grow with density above the paper's (docstring)
@@ -294,22 +286,6 @@ def _spacing(scene: Scene, resolution: str) -> dict:
         base.update({k: getattr(r, k) for k in ("dx", "dz", "dp") if getattr(r, k) is not None})
         return base
     raise SceneError("resolution", resolution, f"one of {sorted(PRESETS)} or explicit dx, dz, dp")
-
-
-SWITCH_CHOICES = {
-    "friction_model": ("excess", "coulomb", "sidewall", "none"), "turbulence": ("k-epsilon", "laminar"),
-    "bottom": ("free-slip", "smooth-wall"), "air": ("kept", "vented"), "outlet": ("radiation", "wall"),
-    "chunk_outputs": None, "sph_kernel": ("johnson", "wendland"), "density_diffusion": None,
-    "box_motion": ("dynamic", "prescribed"),
-}  # the plan switches and their choices (None: a number, checked in `plan`)
-
-
-def check_switch(key: str, value, field_name: str | None = None) -> None:
-    """SceneError unless `key` is a plan switch and `value` one of its choices."""
-    if key not in SWITCH_CHOICES:
-        raise SceneError(field_name or key, value, f"a plan switch: {', '.join(SWITCH_CHOICES)}")
-    if SWITCH_CHOICES[key] is not None and value not in SWITCH_CHOICES[key]:
-        raise SceneError(field_name or key, value, f"one of {', '.join(SWITCH_CHOICES[key])}")
 
 
 def plan(

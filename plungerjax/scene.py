@@ -24,6 +24,7 @@ from typing import Any
 
 import jax.numpy as jnp
 
+from .choices import PRESETS, check_switch
 from .errors import SceneError
 from .params import Params
 
@@ -188,7 +189,6 @@ class RunSettings:
     trajectory: str | None = None  # a time,z table the box follows (`--trajectory`; prescribed box)
 
     def __post_init__(self):
-        from .plan import PRESETS  # the presets live with the plan
 
         if not 0 < self.t_end <= T_END_MAX:  # also NaN and inf
             raise SceneError("run.t_end", self.t_end, f"(0, {T_END_MAX:g}] s")
@@ -235,8 +235,6 @@ class Physics:
     density_diffusion: float | None = None
 
     def __post_init__(self):
-        from .plan import check_switch  # the switches' choices live with the plan
-
         for name, value in self.switches().items():
             check_switch(name, value, f"physics.{name}")
         d = self.density_diffusion
@@ -343,12 +341,3 @@ def from_name(name: str, **run: Any) -> Scene:
         box=Box(length=length_cm / 100, start=STARTS[start]),
         run=RunSettings(**run),
     )
-
-
-def load(spec: str, **run: Any) -> Scene:
-    """A test name, a case number (I, II, III) or a path to a scene file (`.toml`)."""
-    if spec.endswith(".toml"):
-        from .scenefile import read_scene_file
-
-        return read_scene_file(spec, **run)
-    return from_name(spec, **run)

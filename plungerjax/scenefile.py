@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SceneError
-from .scene import Box, Column, Flume, Gauges, Physics, RunSettings, Scene, Solitary, Water
+from .scene import Box, Column, Flume, Gauges, Physics, RunSettings, Scene, Solitary, Water, from_name
 
 _TABLES = {"flume": Flume, "water": Water, "box": Box, "gauges": Gauges, "run": RunSettings, "physics": Physics}
 _NESTED = {("water", "column"): Column, ("water", "solitary"): Solitary}
@@ -112,3 +112,10 @@ def scene_to_toml(scene: Scene) -> str:
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
     """JSON-able dict of the scene (same layout as the TOML)."""
     return tomllib.loads(scene_to_toml(scene))
+
+
+def load(spec: str, **run: Any) -> Scene:
+    """A test name, a case number (I, II, III) or a path to a scene file (`.toml`)."""
+    if spec.endswith(".toml"):
+        return read_scene_file(spec, **run)
+    return from_name(spec, **run)

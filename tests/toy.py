@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 
 import plungerjax as pj
-from plungerjax.solver import Observation
+from plungerjax.protocol import Observation
 
 
 class ToyParams(eqx.Module):

@@ -31,7 +31,7 @@ from ..body import (BodyModel, BodyState, FluidForce, body_init, body_step, pres
 from ..errors import SceneError
 from ..gauges import eta_at
 from ..scene import NU_WATER, RHO_WATER, G
-from ..solver import Observation
+from ..protocol import Observation
 from ..waves import solitary_celerity, solitary_surface
 from . import freesurface as fs
 from . import turbulence as turb

@@ -55,7 +55,7 @@ import numpy as np
 from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_step, still_water_forces
 from ..errors import SceneError
 from ..scene import RHO_WATER, G
-from ..solver import Observation
+from ..protocol import Observation
 from .forces import Constants, Rates, boundary_range, boundary_sums, continuity, pressure, water_sums
 from .kernels import line_kernel
 from .neighbours import CellGrid, pair_list, sort_order
