@@ -1,0 +1,89 @@
+"""The package's structure (issue #35): one solver contract, and no import cycle."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import plungerjax as pj
+from plungerjax.choices import SOLVERS
+from plungerjax.protocol import Solver
+from plungerjax.solver import get_solver
+
+PACKAGE = Path(pj.__file__).resolve().parent
+
+
+def import_graph() -> dict[str, set[str]]:
+    """module -> the package modules it imports (top-level and inside functions)."""
+    mods = {}
+    for p in PACKAGE.rglob("*.py"):
+        rel = p.relative_to(PACKAGE.parent).with_suffix("")
+        mods[".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts)] = p
+    graph = {m: set() for m in mods}
+    for m, p in mods.items():
+        pkg = m if p.name == "__init__.py" else m.rsplit(".", 1)[0]
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    parts = pkg.split(".")
+                    target = ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                names = [target] + [f"{target}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            graph[m] |= {n for n in names if n in mods and n != m and n != "plungerjax"}
+    return graph
+
+
+def cycles(graph) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_package_has_no_import_cycle():
+    graph = import_graph()
+    assert {"plungerjax.solver", "plungerjax.rans.solver", "plungerjax.scene", "plungerjax.plan"} <= set(graph)
+    assert "plungerjax.protocol" in graph["plungerjax.rans.solver"]  # the graph sees the imports
+    assert cycles(graph) == []
+    toy = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert cycles(toy) == [["a", "b", "c"]]  # the check can fail
+
+
+def test_the_protocol_imports_nothing_of_the_package():
+    assert import_graph()["plungerjax.protocol"] == set()
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_every_registered_solver_has_the_protocols_methods(name):
+    scene = pj.from_name("L10H10P3", resolution="coarse", t_end=0.05)
+    solver = get_solver(name, scene, pj.plan(scene, name))
+    assert isinstance(solver, Solver)
