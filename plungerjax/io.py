@@ -131,6 +131,37 @@ class Result(eqx.Module):
             scene=scene, plan=plan, solver=solver, version=_version(),
         )  # fmt: skip
 
+    def to_xarray(self):
+        """The records as an `xarray.Dataset` (needs xarray; the package does not): gauge
+        eta (time, x), the box's z, w (time) and forces (time, force), the water volume
+        and the solver's diagnostics (time), a sweep's leading axis as `member`; units and
+        long names as attributes, the scene's name, the solver and the plan (JSON) on the
+        Dataset. Field snapshots are left out (the results file and its XDMF sidecar hold
+        them)."""
+        try:
+            import xarray as xr
+        except ImportError:
+            raise ImportError("Result.to_xarray needs xarray: pip install xarray") from None
+        lead = ("member",) if np.ndim(self.body.z) == 2 else ()
+
+        def var(value, dims, units, name):
+            return xr.Variable(lead + dims, np.asarray(value), {"units": units, "long_name": name})
+
+        data = {"eta": var(self.gauges.eta, ("time", "x"), "m", "free-surface elevation above the still water"),
+                "z": var(self.body.z, ("time",), "m", "box bottom above the flume bottom"),
+                "w": var(self.body.w, ("time",), "m s-1", "box vertical velocity"),
+                "forces": var(self.body.forces, ("time", "force"), "N m-1", "forces on the box per metre of width"),
+                "water_volume": var(self.diagnostics.water_volume, ("time",), "m2", "water volume per metre of width")}
+        for name, series in self.diagnostics.extra.items():
+            if np.ndim(series) == len(lead) + 1:
+                data[name] = var(series, ("time",), "", name)
+        coords = {"time": ("time", np.asarray(self.gauges.time), {"units": "s"}),
+                  "x": ("x", np.asarray(self.gauges.x).reshape(-1)[: np.shape(self.gauges.eta)[-1]], {"units": "m"}),
+                  "force": ("force", list(FORCE_NAMES))}
+        return xr.Dataset(data, coords=coords, attrs={"scene": getattr(self.scene, "name", ""), "solver": self.solver,
+                                                      "plan": json.dumps(self.plan.to_dict()),
+                                                      "t_stop_s": np.asarray(self.body.t_stop).tolist()})
+
 
 @contextmanager
 def atomic_path(path: str | os.PathLike):

@@ -143,6 +143,14 @@ def test_results_files_open_as_labelled_datasets_in_xarray(tmp_path):
                out=tmp_path)
     many = xr.open_dataset(tmp_path / "L10H10P3-hydrostatic-sweep.h5", engine="h5netcdf", group="body")
     assert many["z"].dims == ("member", "time") and sw.n == 2
+    # Result.to_xarray: the same records, without a file
+    ds = pj.read_result(path).to_xarray()
+    assert ds["eta"].dims == ("time", "x") and np.allclose(ds["x"], [0.40, 0.85])
+    np.testing.assert_array_equal(ds["z"].values, body_one := xr.open_dataset(path, engine="h5netcdf",
+                                                                           group="body")["z"].values)
+    assert ds["z"].attrs["units"] == "m" and ds["forces"].dims == ("time", "force") and body_one.size == ds.sizes["time"]
+    assert ds.attrs["solver"] == "hydrostatic" and '"dx"' in ds.attrs["plan"]
+    assert sw.result.to_xarray()["z"].dims == ("member", "time")
 
 
 @pytest.mark.parametrize("solver", ["rans", "sph"])
