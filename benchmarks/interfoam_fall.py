@@ -419,10 +419,20 @@ def main() -> None:
     ap.add_argument("--no-sph", action="store_true", help="leave our SPH out")
     ap.add_argument("--quick", action="store_true", help="Case II, interFoam at 4x the paper spacing, to 0.5 s, "
                     "our grid coarse, no SPH")
+    ap.add_argument("--entry", action="store_true",
+                    help="only what brakes interFoam's box before it touches the water: Case II to 0.1 s at each "
+                         "--factors, air of 1 and 0.1 kg/m^3 (the pressure and water fraction under the box)")
     a = ap.parse_args()
     env = openfoam_env()
     if env is None:
         print("interFoam is not installed (Debian: apt-get install openfoam): nothing measured, nothing written")
+        return
+    if a.entry:
+        runs = {f"x{float(f):g}, air {rho:g} kg/m^3": entry_diagnostic(env, "II", float(f), rho)
+                for f in a.factors.split(",") for rho in (1.0, 0.1)}
+        out = earlier(NAME)
+        out["fall_entry"] = {**out.get("fall_entry", {}), **runs}
+        write(NAME, out)
         return
     if a.quick:
         a.cases, a.factors, a.t_end, a.resolution, a.no_sph = "II", "4", 0.5, "coarse", True
@@ -457,3 +467,49 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# -- what slows interFoam's box before it touches the water -------------------------------
+def read_field(path: Path, n_cells: int) -> np.ndarray:
+    """A scalar field's internal values (read_alpha reads any ASCII scalar field)."""
+    from _openfoam import read_alpha
+
+    return read_alpha(path, n_cells)
+
+
+def entry_diagnostic(env, case: str, factor: float, rho_air: float, t_end: float = 0.1,
+                     every: float = 0.005) -> dict:
+    """interFoam's free box to just past the entry with air of density rho_air: the box's
+    speed, and under its bottom (the cells of the low zone's top row with x < L) the mean
+    pressure and water fraction, every `every` s; the pressure force those cells put on
+    the box (mean p x L, per metre)."""
+    scene = pj.from_name(CASES.get(case, case))
+    paper_plan = pj.plan(scene, "rans", resolution="paper", t_end=t_end)
+    mesh = foam_mesh(scene, factor, scene.box_bottom0() - paper_plan.dz * factor, paper_plan)
+    with tempfile.TemporaryDirectory() as d:
+        root = Path(d)
+        write_fall_case(root, mesh, scene, t_end, paper_plan.dt * factor, "laminar")
+        props = root / "constant/transportProperties"
+        props.write_text(props.read_text().replace("rho 1.0;", f"rho {rho_air:g};"))
+        text = (root / "system/controlDict").read_text()
+        (root / "system/controlDict").write_text(text.replace(f"writeInterval {FALL_WRITE_DT:.10g};",
+                                                              f"writeInterval {every:.10g};"))
+        prepare(env, root)
+        rows, wall, _, _ = run_free_fall(env, root, -1.0)
+        cells = mesh.cells()
+        n = len(cells["col"])
+        under = np.flatnonzero((cells["xc"] < mesh.L) & np.isclose(cells["yt"], mesh.zb0))
+        out = {"rho_air": rho_air, "factor": factor, "time": [], "w": [], "gap_m": [], "p_under_Pa": [],
+               "alpha_under": [], "force_under_N_m": [], "wall_s": wall}
+        for p in sorted((q for q in root.iterdir() if is_time(q.name) and float(q.name) > 0),
+                        key=lambda q: float(q.name)):
+            t = float(p.name)
+            y, w = rows[min(rows, key=lambda s: abs(s - t))]
+            pr, al = read_field(p / "p", n)[under], read_field(p / "alpha.water", n)[under]
+            out["time"].append(t)
+            out["w"].append(w)
+            out["gap_m"].append(y - mesh.B / 2 - scene.water.depth)
+            out["p_under_Pa"].append(float(pr.mean()))
+            out["alpha_under"].append(float(al.mean()))
+            out["force_under_N_m"].append(float(pr.mean() * mesh.L))
+    return out
