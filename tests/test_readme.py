@@ -47,7 +47,7 @@ def test_the_scene_file_example_is_a_valid_scene_file(tmp_path):
     path = tmp_path / "my-test.toml"
     path.write_text(toml)
     scene = read_scene_file(path)
-    assert scene.name == "my-test" and scene.box.start == 0.03
+    assert scene.name == "my-test" and scene.box.start == 0.03 and scene.flume.width == 0.30
     assert set(scene.physics.switches()) == {"friction_model", "turbulence", "bottom", "air", "sph_kernel",
                                              "density_diffusion"}
     assert scene.physics.air == "kept" and scene.physics.density_diffusion == 0.0
