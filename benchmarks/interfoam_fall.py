@@ -465,9 +465,6 @@ def main() -> None:
         chart(case, scene, foams, grid, sph, along, a.resolution, RESULTS / f"interfoam_fall-{scene.name}.png")
 
 
-if __name__ == "__main__":
-    main()
-
 
 # -- what slows interFoam's box before it touches the water -------------------------------
 def read_field(path: Path, n_cells: int) -> np.ndarray:
@@ -513,3 +510,7 @@ def entry_diagnostic(env, case: str, factor: float, rho_air: float, t_end: float
             out["alpha_under"].append(float(al.mean()))
             out["force_under_N_m"].append(float(pr.mean() * mesh.L))
     return out
+
+
+if __name__ == "__main__":
+    main()
