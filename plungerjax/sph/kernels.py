@@ -30,8 +30,8 @@ def johnson(r, h):
     """(W, dW/dr) of the Johnson quadratic kernel (Eqs. 17-18); 0 beyond r = 2h."""
     s = _support(r / h)
     c = 1.0 / (math.pi * h * h)
-    w = c * (0.375 * s * s - 1.5 * s + 1.5)  # Eq. 17
-    dw = c / h * (0.75 * s - 1.5)  # Eq. 18
+    w = c * (0.375 * s * s - 1.5 * s + 1.5)  # Eq. 18 (the paper numbers W 18 and dW/dr 17)
+    dw = c / h * (0.75 * s - 1.5)  # Eq. 17
     return w, dw
 
 
