@@ -55,6 +55,10 @@ SUITE = {
     # quick: Case II along the coarse grid's box, interFoam at 4x the paper spacing, 0.5 s (~1.5 min here)
     # full: 2x the paper spacing (the paper spacing takes ~2 h serial here: run it by hand, --factor 1)
     "interfoam_plunger": ("interfoam_plunger.py", ["--factor", "2"], ["--quick"]),  # says so and skips without interFoam
+    # interFoam's own falling box (#40); quick: Case II at 4x the paper spacing to 0.5 s, our grid coarse, no SPH
+    # (~6 min here); full: Cases I-III at 4x and 2x (Case II at 2x: ~25 min serial)
+    "interfoam_fall": ("interfoam_fall.py", ["--factors", "4,2"], ["--quick"]),  # says so and skips without interFoam
+    "friction_models": ("friction_models.py", [], ["--quick"]),  # quick: coarse, Case III, 0.5 s (~5 min)
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
     "enclosed_air": ("enclosed_air.py", [], ["--cases", "II", "--resolution", "coarse", "--t-end", "0.5"]),
     # on demand only (`--only gpu`): the lent accelerator's one prepared run; its quick form is the CPU check
