@@ -419,6 +419,9 @@ def main() -> None:
     ap.add_argument("--no-sph", action="store_true", help="leave our SPH out")
     ap.add_argument("--quick", action="store_true", help="Case II, interFoam at 4x the paper spacing, to 0.5 s, "
                     "our grid coarse, no SPH")
+    ap.add_argument("--prescribed-check", action="store_true",
+                    help="interFoam driven along its own recorded Case II fall with interfoam_plunger.py's settings "
+                         "(one outer corrector): how much the prescribed runs' settings move the wave")
     ap.add_argument("--entry", action="store_true",
                     help="only what brakes interFoam's box before it touches the water: Case II to 0.1 s at each "
                          "--factors, air of 1 and 0.1 kg/m^3 (the pressure and water fraction under the box)")
@@ -426,6 +429,15 @@ def main() -> None:
     env = openfoam_env()
     if env is None:
         print("interFoam is not installed (Debian: apt-get install openfoam): nothing measured, nothing written")
+        return
+    if a.prescribed_check:
+        out = earlier(NAME)
+        for f in a.factors.split(","):
+            scene = pj.from_name(CASES["II"])
+            fall = out["falls"][scene.name]["interfoam"][f"x{float(f):g}"]
+            out["falls"][scene.name].setdefault("interfoam_prescribed_along_own_fall", {})[f"x{float(f):g}"] = \
+                prescribed_along_own_fall(env, scene, fall, float(f), a.t_end)
+            write(NAME, out)
         return
     if a.entry:
         runs = {f"x{float(f):g}, air {rho:g} kg/m^3": entry_diagnostic(env, "II", float(f), rho)
@@ -464,6 +476,21 @@ def main() -> None:
         write(name, out)
         chart(case, scene, foams, grid, sph, along, a.resolution, RESULTS / f"interfoam_fall-{scene.name}.png")
 
+
+
+def prescribed_along_own_fall(env, scene, fall: dict, factor: float, t_end: float) -> dict:
+    """interfoam_plunger's prescribed run along interFoam's own fall record: H/h beside the
+    dynamic run's (same cells, same motion, the prescribed runs' one outer corrector)."""
+    from interfoam_plunger import foam_one
+
+    with tempfile.TemporaryDirectory() as d:
+        csv = Path(d) / "fall.csv"
+        csv.write_text("time,z\n" + "\n".join(f"{t:.6f},{z:.7f}" for t, z in zip(fall["box"]["time"], fall["box"]["z"],
+                                                                                 strict=True)) + "\n")
+        paper_plan = pj.plan(scene, "rans", resolution="paper", t_end=t_end)
+        entry, _ = foam_one(env, scene, "II", "interFoam's own fall", csv, factor, t_end, "laminar", paper_plan, None)
+    return {"H_over_h_prescribed": entry["H_over_h"], "H_over_h_dynamic": fall["H_over_h"],
+            "outer_correctors": {"prescribed": 1, "dynamic": OUTER_CORRECTORS}, "wall_s": entry["wall_s"]}
 
 
 # -- what slows interFoam's box before it touches the water -------------------------------
