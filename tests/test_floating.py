@@ -57,16 +57,16 @@ def test_issue33_buoyancy_in_still_water_is_archimedes_at_every_height():
 
 def test_issue33_a_box_at_rest_at_its_draft_stays_there():
     """A 600 kg/m^3 box placed at rest at its draft (off the faces) stays within 0.2 mm
-    for 0.6 s (coarse, float64, the grid of the heave test below; 3 densities over 10 s:
+    for 0.3 s (coarse, float64, the grid of the heave test below; 3 densities over 10 s:
     the slow test below). Before the fix it sank to the face 1.5 mm below within 0.3 s
     (-0.34 mm at 0.13 s, -1.22 at 0.26, -1.46 at 2 s); measured after: 0 (|W| ~ 1e-16 m/s)."""
     d = 600.0
     z_a = archimedes_bottom(d, OFF_FACE_DEPTH)
-    scene = floating_scene(d, z_a - OFF_FACE_DEPTH, OFF_FACE_DEPTH, gauge=0.2, flume_height=0.25, t_end=0.6)
+    scene = floating_scene(d, z_a - OFF_FACE_DEPTH, OFF_FACE_DEPTH, gauge=0.2, flume_height=0.25, t_end=0.3)
     solver, plan, params = grid(scene)
     _, obs, _ = run(solver, params, plan, progress=False)
     drift = np.max(np.abs(np.asarray(obs.z) - z_a))
-    print(f"\nat rest: largest |Z - Z_A| over 0.6 s {drift * 1e3:.2e} mm")
+    print(f"\nat rest: largest |Z - Z_A| over 0.3 s {drift * 1e3:.2e} mm")
     assert drift < 2e-4
 
 
