@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 from _common import RESULTS, earlier, save_figure, write
-from _openfoam import foam, is_time, openfoam_env, openfoam_version, steps_of, write_dict
+from _openfoam import foam, is_time, openfoam_env, openfoam_version, read_alpha, steps_of, write_dict
 from interfoam_plunger import WRITE_DT, foam_mesh, gauge_eta, pair, prepare, read_outputs, records, waves, write_case
 
 import plungerjax as pj
@@ -494,13 +494,6 @@ def prescribed_along_own_fall(env, scene, fall: dict, factor: float, t_end: floa
 
 
 # -- what slows interFoam's box before it touches the water -------------------------------
-def read_field(path: Path, n_cells: int) -> np.ndarray:
-    """A scalar field's internal values (read_alpha reads any ASCII scalar field)."""
-    from _openfoam import read_alpha
-
-    return read_alpha(path, n_cells)
-
-
 def entry_diagnostic(env, case: str, factor: float, rho_air: float, t_end: float = 0.1,
                      every: float = 0.005) -> dict:
     """interFoam's free box to just past the entry with air of density rho_air: the box's
@@ -529,7 +522,7 @@ def entry_diagnostic(env, case: str, factor: float, rho_air: float, t_end: float
                         key=lambda q: float(q.name)):
             t = float(p.name)
             y, w = rows[min(rows, key=lambda s: abs(s - t))]
-            pr, al = read_field(p / "p", n)[under], read_field(p / "alpha.water", n)[under]
+            pr, al = read_alpha(p / "p", n)[under], read_alpha(p / "alpha.water", n)[under]  # any scalar field
             out["time"].append(t)
             out["w"].append(w)
             out["gap_m"].append(y - mesh.B / 2 - scene.water.depth)

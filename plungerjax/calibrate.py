@@ -151,16 +151,13 @@ def make_body_target(body, sim_time: np.ndarray, window, offset_bounds, sigma: f
                      dtype=jnp.float64) -> BodyTarget:
     """Check a box record (a `Trajectory`: time, z of the box bottom [m]) against the run
     and build the BodyTarget; errors name the record and what is wrong."""
-    source = "body records"
-    if isinstance(body, (str, os.PathLike)):
-        from .trajectory import Trajectory
+    from .trajectory import Trajectory
 
-        source, body = str(body), Trajectory.read(body)
+    source = str(body) if isinstance(body, (str, os.PathLike)) else "body records"
+    # Trajectory's own checks: finite, 1D, increasing times
+    body = Trajectory.read(body) if isinstance(body, (str, os.PathLike)) else \
+        Trajectory.from_arrays(body.time, body.z, source)
     t_rec, z_rec = np.asarray(body.time, float), np.asarray(body.z, float)
-    if not (np.all(np.isfinite(t_rec)) and np.all(np.isfinite(z_rec))):
-        raise RecordError(source, "NaN/Inf in the box record")
-    if np.any(np.diff(t_rec) <= 0):
-        raise RecordError(source, "the box record's times must increase")
     if z_rec.max() > flume_height or z_rec.min() < -0.01:
         raise RecordError(source, f"box bottom z from {z_rec.min():g} to {z_rec.max():g}: expected metres above the "
                                   f"flume bottom, 0 to {flume_height:g} m (millimetres? divide by 1000)")
