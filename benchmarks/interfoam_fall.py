@@ -364,6 +364,15 @@ def foam_fall(env, case: str, factor: float, t_end: float, turbulence: str, keep
     return entry
 
 
+def merged(before: dict, now: dict) -> dict:
+    """A case's entry with this run's results over the earlier ones: spacings, our runs and the
+    waves along falls that this run did not compute are kept (a `--factors 2` run adds to x4)."""
+    out = {**before, **now}
+    for key in ("interfoam", "our grid along"):
+        out[key] = {**before.get(key, {}), **now.get(key, {})}
+    return out
+
+
 def ours_entry(o: dict) -> dict:
     return {**o["summary"], "box": thinned(o["t"], o["zb"], o["w"]), "gauges": o["gauges"],
             "H_over_h": [g["H_over_h"] for g in o["gauges"].values()]}
@@ -469,12 +478,17 @@ def main() -> None:
                                         "gauges": o["gauges"]} for k, o in along.items()},
                  "interfoam_minus_grid_z_mm": {s: f["z_mm"][s] - grid["summary"]["z_mm"][s] for s in f["z_mm"]}}
         out = earlier(name)  # read again: another process may have written other cases meanwhile
-        out.setdefault("falls", {})[scene.name] = entry
+        out.setdefault("falls", {})[scene.name] = merged(out["falls"].get(scene.name, {}), entry)
         out.update({"interfoam": openfoam_version(version), "cpu_count": os.cpu_count(),
                     "falls_note": "interFoam's box moved by sixDoFRigidBodyDisplacement (interfoam_fall.py), "
                     "held once the gap is one cell; ours with friction none, float32"})
         write(name, out)
-        chart(case, scene, foams, grid, sph, along, a.resolution, RESULTS / f"interfoam_fall-{scene.name}.png")
+        kept = out["falls"][scene.name]
+        if sph is None and f"our SPH ({a.resolution}, own box)" in kept:  # an earlier run's SPH fall, in the chart
+            box = kept[f"our SPH ({a.resolution}, own box)"]["box"]
+            sph = {"t": np.array(box["time"]), "zb": np.array(box["z"]), "w": np.array(box["w"])}
+        chart(case, scene, kept["interfoam"], grid, sph, along, a.resolution,
+              RESULTS / f"interfoam_fall-{scene.name}.png")
 
 
 
