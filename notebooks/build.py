@@ -220,7 +220,7 @@ from plungerjax.plots import plot_sweep
 
 scene = from_name("L10H10P3")
 drops = np.linspace(-0.03, 0.03, n_drops)  # [m] initial box bottom above the still water (Table 1's range)
-sw = sweep(scene, "rans", resolution=resolution, t_end=t_end, strategy="loop", progress=False, start=drops)
+sw = sweep(scene, "rans", resolution=resolution, t_end=t_end, strategy="loop", start=drops)  # a bar in the notebook
 results_dir.mkdir(parents=True, exist_ok=True)
 write_sweep(sw, results_dir / "L10H10P3-rans-sweep.h5")
 lw = leading_waves(sw)
@@ -229,7 +229,8 @@ rows += [f"| {100 * d:+.1f} | {lw['height'][i, 0]:.3f} | {lw['height'][i, 1]:.3f
          for i, d in enumerate(drops)]
 display(Markdown("\\n".join(rows)))
 figures_dir.mkdir(parents=True, exist_ok=True)
-display(Image(filename=plot_sweep([sw], figures_dir / "sweep-drop-height.png")))'''
+plot_sweep([sw], figures_dir / "sweep-drop-height.png")
+display(Image(filename=figures_dir / "sweep-drop-height.png"))'''
 
 WALK_RECORDS = '''\
 import jax
@@ -244,7 +245,7 @@ twin = pj.Scene(name="twin", flume=pj.Flume(length=0.5, height=0.45), water=pj.W
                 box=pj.Box(length=0.1, start=-0.03), gauges=pj.Gauges((0.25,)),
                 run=pj.RunSettings(t_end=calib_t_end, resolution="coarse", precision="float64"))
 plan = pj.plan(twin, "rans")
-truth = pj.simulate(twin, "rans", twin.params().replace(friction=0.66), plan, progress=False)
+truth = pj.simulate(twin, "rans", twin.params().replace(friction=0.66), plan)
 csv = write_gauges_csv(truth, results_dir / "twin-records.csv")
 print(open(csv).read()[:300])
 records = pj.read_records(csv)'''
@@ -255,7 +256,8 @@ fit = calibrate(twin, "rans", records, "mu", start={"mu": 0.2}, plan=plan, max_i
 print(f"fitted mu = {fit.values['friction']:.4f} (truth 0.66, start 0.2) in {fit.iterations} iterations, "
       f"{fit.wall_s:.0f} s; loss {fit.history['loss'][0]:.3g} -> {fit.loss:.3g} cm^2; stopped: {fit.stopped}")
 write_calibration(fit, results_dir / "twin-calibration.h5")
-display(Image(filename=plot_history(fit, figures_dir / "twin-calibration.png", truth={"friction": 0.66})))
+plot_history(fit, figures_dir / "twin-calibration.png", truth={"friction": 0.66})
+display(Image(filename=figures_dir / "twin-calibration.png"))
 # the twin's claims (CI runs this cell: tests/test_notebook_walkthrough.py)
 assert fit.loss <= 0.1 * fit.history["loss"][0], "the misfit did not fall by an order of magnitude"
 assert abs(fit.values["friction"] - 0.66) <= 0.2 * abs(0.2 - 0.66), "mu did not move most of the way to 0.66"'''

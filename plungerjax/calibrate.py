@@ -672,17 +672,14 @@ def write_calibration(fit: Calibration, path):
     return path
 
 
-def plot_history(fit: Calibration, path, truth: dict | None = None):
-    """Loss (log) and each parameter against iteration, as a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .plots import _save
+def plot_history(fit: Calibration, path=None, truth: dict | None = None, *, ax=None):
+    """Loss (log) and each parameter against iteration; `ax`: 1 + len(parameters) Axes.
+    Returns the Figure (a PNG at `path` when given), as `plungerjax.plots` does."""
+    from .plots import _finish, _panels
 
     names = list(fit.values)
-    fig, axs = plt.subplots(1, 1 + len(names), figsize=(4 * (1 + len(names)), 3.4), constrained_layout=True)
+    fig, axs = _panels(ax, (1, 1 + len(names)), (4 * (1 + len(names)), 3.4))
+    axs = axs[0]
     it = np.arange(len(fit.history["loss"]))
     axs[0].semilogy(it, fit.history["loss"], "o-k", ms=3)
     axs[0].set_xlabel("iteration")
@@ -695,4 +692,4 @@ def plot_history(fit: Calibration, path, truth: dict | None = None):
         ax.set_xlabel("iteration")
         ax.set_ylabel(n)
     fig.suptitle(f"{fit.result.scene.name}: calibration ({fit.result.solver}), stopped by {fit.stopped}")
-    return _save(fig, path)
+    return _finish(fig, path)

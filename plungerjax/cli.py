@@ -96,9 +96,11 @@ def cmd_run(args) -> int:
     _refuse_to_lose(h5, scene, p, args)
     result = simulate(scene, args.solver, plan=p, progress=False if args.quiet else None, out=out,
                       checkpoint_every=args.checkpoint_every, resume=args.resume, trajectory=trajectory)
-    pngs = [plot_result(result, out / f"{scene.name}-{args.solver}.png")]
+    pngs = [out / f"{scene.name}-{args.solver}.png"]
+    plot_result(result, pngs[0])
     if result.fields:
-        pngs.append(plot_snapshot(result, out / f"{scene.name}-{args.solver}-snapshot.png", t=0.32))
+        pngs.append(out / f"{scene.name}-{args.solver}-snapshot.png")
+        plot_snapshot(result, pngs[-1], t=0.32)
     print(f"wrote {h5}")
     for png in pngs:
         print(f"wrote {png}")
@@ -137,7 +139,8 @@ def cmd_sweep(args) -> int:
         results = table1_sweep(args.solver, resolution=args.resolution or "coarse", precision=args.precision,
                                t_end=args.t_end, progress=progress, out=out, strategy=args.strategy)
         for depth, sw in results.items():
-            png = plot_sweep([sw], out / f"table1-H{round(100 * depth)}-{args.solver}-sweep.png")
+            png = out / f"table1-H{round(100 * depth)}-{args.solver}-sweep.png"
+            plot_sweep([sw], png)
             print(f"wrote {png}")
         print(f"wrote {out / f'table1-{args.solver}.csv'}")
         return 0
@@ -152,7 +155,8 @@ def cmd_sweep(args) -> int:
                on_failure="mark", strategy=args.strategy, switches=_switches(args), **axes)
     h5 = out / f"{scene.name}-{args.solver}-sweep.h5"
     print(f"wrote {h5}")
-    print(f"wrote {plot_sweep([sw], out / f'{scene.name}-{args.solver}-sweep.png')}")
+    plot_sweep([sw], out / f"{scene.name}-{args.solver}-sweep.png")
+    print(f"wrote {out / f'{scene.name}-{args.solver}-sweep.png'}")
     for i, why in sw.failed.items():
         print(f"member {i} failed: {why}", file=sys.stderr)
     return 1 if sw.failed else 0
@@ -255,7 +259,8 @@ def cmd_figures(args) -> int:
         groups.setdefault(r.scene.name, []).append(r)
     out = Path(args.out)
     for name, sws in sweeps.items():  # the solvers' sweeps of one scene, overlaid
-        print(f"wrote {plot_sweep(sws, out / f'{name}-sweep.png')}")
+        plot_sweep(sws, out / f"{name}-sweep.png")
+        print(f"wrote {out / f'{name}-sweep.png'}")
     for name, results in groups.items():
         written = paper_figures(results, out, animation=not args.no_animation)
         table = out / f"{name}-numbers.md"

@@ -1,8 +1,9 @@
 """Figures made from a results file (never from live state).
 
-Each figure is a matplotlib Figure on its own canvas, written to a PNG: matplotlib's
-backend and pyplot's state are never touched (`_Figures`), so a notebook keeps its inline
-display. Labels say the spacing of a run in words ("paper grid (dx 5 mm, dz 2.5 mm)"), and
+Each `plot_*` function draws into the caller's Axes (`ax=`) or a new matplotlib Figure
+on its own canvas, returns the Figure, and writes it as a PNG (atomically) when given a
+path: matplotlib's backend and pyplot's state are never touched (`_Figures`), so a
+notebook keeps its inline display. Labels say the spacing of a run in words ("paper grid (dx 5 mm, dz 2.5 mm)"), and
 the gauge comparison draws the paper's reported heights where it gives them.
 """
 
@@ -16,10 +17,10 @@ from .io import snapshot_index as _snapshot_index
 from .paper import PAPER
 
 
-def plot_result(result, path) -> Path:
-    """Box trajectory and gauge records of one run, as a PNG (written atomically)."""
-    plt = _pyplot()
-    fig, (ax_b, ax_g) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, constrained_layout=True)
+def plot_result(result, path=None, *, ax=None):
+    """Box trajectory and gauge records of one run; `ax`: two Axes (box, gauges)."""
+    fig, axs = _panels(ax, (2, 1), (7, 6), sharex=True)
+    ax_b, ax_g = axs[:, 0]
     t = np.asarray(result.body.time)
     ax_b.plot(t, 100 * np.asarray(result.body.z), color="k", label="box bottom")
     if result.scene.water.column is None:
@@ -35,7 +36,26 @@ def plot_result(result, path) -> Path:
     ax_g.set_ylabel(r"$\eta$ above SWL [cm]")
     ax_g.legend(loc="upper right", fontsize=8)
     fig.suptitle(f"{result.scene.name}: {result.solver} solver, {resolution_text(result.plan)}")
-    return _save(fig, path)
+    return _finish(fig, path)
+
+
+def _panels(ax, shape: tuple[int, int], figsize, **kw):
+    """(figure, axes of `shape` as a 2-D array): the caller's (`ax`: one Axes or a sequence of
+    shape[0] * shape[1] of them, in row order; the figure is theirs) or a new figure's."""
+    if ax is None:
+        return _pyplot().subplots(*shape, figsize=figsize, squeeze=False, constrained_layout=True, **kw)
+    axs = np.asarray(ax, dtype=object)
+    if axs.size != shape[0] * shape[1]:
+        raise ValueError(f"ax: {axs.size} Axes given, allowed exactly {shape[0] * shape[1]} "
+                         f"(this figure draws {shape[0]} x {shape[1]} panels)")
+    return axs.flat[0].figure, axs.reshape(shape)
+
+
+def _finish(fig, path):
+    """The figure, written as a PNG to `path` (atomically) when one is given."""
+    if path is not None:
+        _save(fig, path)
+    return fig
 
 
 def _save(fig, path) -> Path:
@@ -48,16 +68,16 @@ def _save(fig, path) -> Path:
     return path
 
 
-def plot_snapshot(result, path, t: float = 0.32) -> Path:
+def plot_snapshot(result, path=None, t: float = 0.32, *, ax=None):
     """Free surface (F = 1/2), box and pressure at the snapshot nearest t (paper Figs. 2a, 6a, 10a)."""
-    plt = _pyplot()
     times = np.asarray(result.field_time)
     k = int(np.argmin(np.abs(times - t)))
+    fig, axs = _panels(ax, (1, 1), (9, 3.2))
+    ax = axs[0, 0]
     if "F" not in result.fields:
-        return _plot_particles(result, path, k)
+        return _plot_particles(result, path, k, fig, ax)
     F = np.asarray(result.fields["F"][k])
     x, z = _cell_centres(result.plan)
-    fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
     if "p" in result.fields:
         pm = np.ma.masked_where(F < 0.25, np.asarray(result.fields["p"][k]))
         im = ax.pcolormesh(x, z, pm.T, shading="auto", cmap="viridis")
@@ -66,22 +86,20 @@ def plot_snapshot(result, path, t: float = 0.32) -> Path:
     _draw_box(ax, result, float(times[k]))
     _frame_axes(ax, result, min(result.plan.length, 1.0))
     ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
-def _plot_particles(result, path, k) -> Path:
+def _plot_particles(result, path, k, fig, ax):
     """The SPH snapshot: water particles coloured by pressure, and the box."""
-    plt = _pyplot()
     times = np.asarray(result.field_time)
     x, z, p = (np.asarray(result.fields[n][k]) for n in ("x", "z", "p"))
-    fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
     lo, hi = np.percentile(p, [2, 98])
     im = ax.scatter(x, z, c=p, s=2.0, cmap="viridis", vmin=lo, vmax=hi, linewidths=0)
     fig.colorbar(im, ax=ax, label="pressure [Pa]")
     _draw_box(ax, result, float(times[k]))
     _frame_axes(ax, result, min(result.plan.length, 1.0))
     ax.set_title(f"{result.scene.name}, {result.solver}: t = {times[k]:.2f} s")
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
 def _lines_along(values: dict, name: str, axes_names) -> list:
@@ -98,18 +116,16 @@ def _lines_along(values: dict, name: str, axes_names) -> list:
     return [np.asarray(m) for m in groups.values()]
 
 
-def plot_sweep(sweeps, path) -> Path:
+def plot_sweep(sweeps, path=None, *, ax=None):
     """Leading-wave height / depth and arrival time at each gauge against each swept
-    parameter; several sweeps (e.g. grid and SPH of the same axes) overlaid."""
-    plt = _pyplot()
-
+    parameter; several sweeps (e.g. grid and SPH of the same axes) overlaid. `ax`: 2 x n
+    Axes (height row, arrival row; a column per swept parameter)."""
     from .sweep import UNITS, leading_waves
 
     sweeps = list(sweeps)
     axes_names = [n for n in sweeps[0].values if len(np.unique(sweeps[0].values[n])) > 1] or list(sweeps[0].values)
     x_g = np.asarray(sweeps[0].result.gauges.x)
-    fig, axs = plt.subplots(2, len(axes_names), figsize=(4.2 * len(axes_names), 6.5), squeeze=False,
-                            constrained_layout=True)
+    fig, axs = _panels(ax, (2, len(axes_names)), (4.2 * len(axes_names), 6.5))
     markers = ("o", "s", "^", "D")
     for j, name in enumerate(axes_names):
         for k, sw in enumerate(sweeps):
@@ -134,7 +150,7 @@ def plot_sweep(sweeps, path) -> Path:
     axs[0, 0].legend(fontsize=7)
     fig.suptitle(f"{sweeps[0].result.scene.name}: sweep of {', '.join(axes_names)} "
                  f"({sweeps[0].result.plan.resolution}, {sweeps[0].n} members)")
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
 # ------------------------------------------------------------ the paper's figures
@@ -210,10 +226,10 @@ def _frame_axes(ax, result, x_max: float) -> None:
     ax.set_ylabel("z [m]")
 
 
-def plot_displacement(results, path) -> Path:
+def plot_displacement(results, path=None, *, ax=None):
     """Box bottom against time, the models overlaid (paper Figs. 2b, 6b, 10b)."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
+    fig, axs = _panels(ax, (1, 1), (7, 3.8))
+    ax = axs[0, 0]
     first = results[0]
     for r in results:
         ax.plot(np.asarray(r.body.time), 100 * np.asarray(r.body.z), label=_label(r), **MODEL_STYLE.get(r.solver, {}))
@@ -225,17 +241,15 @@ def plot_displacement(results, path) -> Path:
     ax.set_title(f"{first.scene.name}: box displacement (dotted verticals: bottom stop)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
-def plot_gauge_comparison(results, path) -> Path:
-    """eta(t) at each gauge, the models overlaid (paper Figs. 3, 7, 13)."""
+def plot_gauge_comparison(results, path=None, *, ax=None):
+    """eta(t) at each gauge, the models overlaid (paper Figs. 3, 7, 13); `ax`: one Axes a gauge."""
     from .gauges import leading_wave
 
-    plt = _pyplot()
     x_g = np.asarray(results[0].gauges.x)
-    fig, axs = plt.subplots(len(x_g), 1, figsize=(7, 2.6 * len(x_g)), sharex=True, squeeze=False,
-                            constrained_layout=True)
+    fig, axs = _panels(ax, (len(x_g), 1), (7, 2.6 * len(x_g)), sharex=True)
     for g, x in enumerate(x_g):
         ax = axs[g, 0]
         for r in results:
@@ -253,7 +267,7 @@ def plot_gauge_comparison(results, path) -> Path:
         ax.legend(fontsize=7, loc="upper right")
     axs[-1, 0].set_xlabel("time since release [s]")
     fig.suptitle(f"{results[0].scene.name}: free-surface elevation at the gauges")
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
 def _draw_surface(ax, r, k, color="tab:blue", x_max: float = 1.0) -> None:
@@ -268,11 +282,9 @@ def _draw_surface(ax, r, k, color="tab:blue", x_max: float = 1.0) -> None:
                    s=_particle_size(ax, ax.figure, x_max, r.plan.dp))
 
 
-def plot_free_surfaces(results, path, t: float = SURFACE_TIME) -> Path:
-    """The free surface and box of each model at t (paper Figs. 2a, 6a, 10a)."""
-    plt = _pyplot()
-    fig, axs = plt.subplots(len(results), 1, figsize=(9, 2.3 * len(results) + 0.4), squeeze=False,
-                            constrained_layout=True)
+def plot_free_surfaces(results, path=None, t: float = SURFACE_TIME, *, ax=None):
+    """The free surface and box of each model at t (paper Figs. 2a, 6a, 10a); `ax`: one Axes a model."""
+    fig, axs = _panels(ax, (len(results), 1), (9, 2.3 * len(results) + 0.4))
     for ax, r in zip(axs[:, 0], results):
         k = _snapshot_index(r, t)
         if k is None:
@@ -285,7 +297,7 @@ def plot_free_surfaces(results, path, t: float = SURFACE_TIME) -> Path:
         _frame_axes(ax, r, min(r.plan.length, 1.0))
         ax.set_title(f"{_label(r)}: t = {t:.2f} s", fontsize=9, loc="left")
     fig.suptitle(f"{results[0].scene.name}: free surface and box")
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
 def _binned_velocity(x, z, u, w, spacing, x_max, height):
@@ -351,15 +363,14 @@ def _particle_size(ax, fig, x_max: float, dp: float) -> float:
     return max(0.3, (0.9 * dp * width_pt / x_max) ** 2)
 
 
-def plot_flow(results, path, times=FLOW_TIMES) -> Path:
-    """Pressure contours and velocity vectors at `times`, one row per model, one colour
-    scale for the case (paper Figs. 4, 5, 8, 9, 11, 12). Arrows: 0.1 m/s per cm."""
+def plot_flow(results, path=None, times=FLOW_TIMES, *, ax=None):
+    """Pressure contours and velocity vectors at `times`, one column per model, one colour
+    scale for the case (paper Figs. 4, 5, 8, 9, 11, 12). Arrows: 0.1 m/s per cm. `ax`:
+    len(times) x len(results) Axes."""
     import matplotlib.colors
 
-    plt = _pyplot()
     norm = matplotlib.colors.Normalize(*pressure_range(results))
-    fig, axs = plt.subplots(len(times), len(results), figsize=(5.2 * len(results), 2.0 * len(times) + 0.8),
-                            squeeze=False, constrained_layout=True)
+    fig, axs = _panels(ax, (len(times), len(results)), (5.2 * len(results), 2.0 * len(times) + 0.8))
     im = None
     for j, r in enumerate(results):
         x_max = min(r.plan.length, FLOW_WINDOW)
@@ -375,7 +386,7 @@ def plot_flow(results, path, times=FLOW_TIMES) -> Path:
     if im is not None:
         fig.colorbar(im, ax=axs, label="pressure [Pa]", shrink=0.6, extend="max")
     fig.suptitle(f"{results[0].scene.name}: pressure and velocity (arrow 1 cm = 0.1 m/s)")
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
 def turbulence_intensity(k):
@@ -384,13 +395,13 @@ def turbulence_intensity(k):
     return np.sqrt(2.0 * np.maximum(np.asarray(k), 0.0) / 3.0)
 
 
-def plot_turbulence(result, path, times=FLOW_TIMES) -> Path:
-    """Turbulence intensity of the grid model at `times`, one colour scale (paper Fig. 14)."""
+def plot_turbulence(result, path=None, times=FLOW_TIMES, *, ax=None):
+    """Turbulence intensity of the grid model at `times`, one colour scale (paper Fig. 14);
+    `ax`: one Axes a time."""
     import matplotlib.colors
 
     if "k" not in result.fields:
         raise ValueError(f"plot_turbulence: the {result.solver} results carry no k field (grid solver only)")
-    plt = _pyplot()
     x, z = _cell_centres(result.plan)
     ks = [_snapshot_index(result, t) for t in times]
     ti = {k: np.ma.masked_where(np.asarray(result.fields["F"][k]) < 0.5, turbulence_intensity(result.fields["k"][k]))
@@ -398,8 +409,7 @@ def plot_turbulence(result, path, times=FLOW_TIMES) -> Path:
     hi = max([float(v.max()) for v in ti.values() if v.count()] + [1e-6])
     norm = matplotlib.colors.Normalize(0.0, hi)
     x_max = min(result.plan.length, FLOW_WINDOW)
-    fig, axs = plt.subplots(len(times), 1, figsize=(6.5, 2.0 * len(times) + 0.8), squeeze=False,
-                            constrained_layout=True)
+    fig, axs = _panels(ax, (len(times), 1), (6.5, 2.0 * len(times) + 0.8))
     im = None
     for ax, t, k in zip(axs[:, 0], times, ks):
         if k is None:
@@ -413,7 +423,7 @@ def plot_turbulence(result, path, times=FLOW_TIMES) -> Path:
     if im is not None:
         fig.colorbar(im, ax=axs, label=r"turbulence intensity $\sqrt{2k/3}$ [m/s]", shrink=0.6)
     fig.suptitle(f"{result.scene.name}: turbulence intensity, {_label(result)}")
-    return _save(fig, path)
+    return _finish(fig, path)
 
 
 def animate(results, path, fps: int = 8, dpi: int = 70) -> Path:
@@ -469,13 +479,21 @@ def paper_figures(results, out, animation: bool = True) -> list[Path]:
     if len(names) != 1:
         raise ValueError(f"paper_figures: results of one case expected, got {sorted(names)}")
     name = names.pop()
-    paths = [plot_displacement(results, out / f"{name}-displacement.png"),
-             plot_gauge_comparison(results, out / f"{name}-gauges.png")]
+    paths = []
+
+    def written(plot, data, stem):
+        paths.append(out / f"{stem}.png")
+        plot(data, paths[-1])
+
+    written(plot_displacement, results, f"{name}-displacement")
+    written(plot_gauge_comparison, results, f"{name}-gauges")
     with_fields = [r for r in results if r.fields]
     if with_fields:
-        paths.append(plot_free_surfaces(with_fields, out / f"{name}-surface.png"))
-        paths.append(plot_flow(with_fields, out / f"{name}-flow.png"))
-        paths += [plot_turbulence(r, out / f"{name}-turbulence.png") for r in with_fields if "k" in r.fields]
+        written(plot_free_surfaces, with_fields, f"{name}-surface")
+        written(plot_flow, with_fields, f"{name}-flow")
+        for r in with_fields:
+            if "k" in r.fields:
+                written(plot_turbulence, r, f"{name}-turbulence")
         if animation and all(_n_frames(r) >= 4 for r in with_fields):
             paths.append(animate(with_fields, out / f"{name}.gif"))
     return paths

@@ -26,9 +26,10 @@ def _build():
 BUILD = _build()
 
 
-def run_at_the_coarse_preset(name: str, folder: Path) -> None:
+def run_at_the_coarse_preset(name: str, folder: Path) -> nbformat.NotebookNode:
     """Execute notebooks/NAME.ipynb with CI_PARAMS (those its parameters cell declares),
-    its results and figures under `folder`; fail with the first error outputs."""
+    its results and figures under `folder`; fail with the first error outputs; the
+    executed notebook."""
     nb = nbformat.read(NB_DIR / f"{name}.ipynb", as_version=4)
     params = dict(CI_PARAMS, results_dir=str(folder / "results"), figures_dir=str(folder / "figures"))
     nb = BUILD.inject(nb, **{k: v for k, v in params.items() if _declares(nb, k)})
@@ -36,6 +37,7 @@ def run_at_the_coarse_preset(name: str, folder: Path) -> None:
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
               if o.get("output_type") == "error"]
     assert not errors, json.dumps(errors)[:2000]
+    return nb
 
 
 def _declares(nb, name: str) -> bool:

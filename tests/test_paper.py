@@ -117,7 +117,8 @@ def test_figures_leave_the_backend_alone_and_cannot_be_misread(tmp_path):
     scene = pj.from_name("L10H10P3")
     result = pj.simulate(scene, "hydrostatic", plan=pj.plan(scene, "hydrostatic", resolution="coarse", t_end=0.2),
                          progress=False)
-    fig_path = plots.plot_gauge_comparison([result], tmp_path / "g.png")
+    fig_path = tmp_path / "g.png"
+    plots.plot_gauge_comparison([result], fig_path)
     assert fig_path.stat().st_size > 10_000 and matplotlib.get_backend() == before
     assert plots.resolution_text(pj.plan(scene, "rans", resolution="paper")) == "paper grid (dx 5 mm, dz 2.5 mm)"
     assert plots.resolution_text(pj.plan(scene, "sph", resolution="paper")) == "paper particles (dp 4 mm)"
@@ -125,3 +126,34 @@ def test_figures_leave_the_backend_alone_and_cannot_be_misread(tmp_path):
 
     fig, axs = plots._pyplot().subplots(1, 1)
     assert fig not in map(plt.figure, plt.get_fignums())  # pyplot never knew the figure
+
+
+def test_plots_draw_into_the_callers_axes_and_return_the_figure(tmp_path):
+    """A plot function given `ax=` draws into the caller's figure (other panels left alone)
+    and returns it, writing no file unless given a path; the wrong number of Axes is a
+    clear error; the calibration history plot follows the same contract."""
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    import plungerjax as pj
+    from plungerjax import plots
+    from plungerjax.calibrate import Calibration, plot_history
+
+    before = matplotlib.get_backend()
+    scene = pj.from_name("L10H10P3")
+    result = pj.simulate(scene, "hydrostatic", plan=pj.plan(scene, "hydrostatic", resolution="coarse", t_end=0.1),
+                         progress=False)
+    mine = Figure(figsize=(8, 6))
+    axs = mine.subplots(2, 2)
+    assert plots.plot_gauge_comparison([result], ax=axs[:, 0]) is mine
+    assert plots.plot_displacement([result], ax=axs[0, 1]) is mine
+    assert len(axs[0, 0].lines) >= 2 and axs[0, 1].lines and not axs[1, 1].lines
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(ValueError, match=r"ax: 1 Axes given, allowed exactly 2"):
+        plots.plot_result(result, ax=axs[1, 1])
+    fig = plots.plot_result(result, tmp_path / "r.png")
+    assert isinstance(fig, Figure) and (tmp_path / "r.png").stat().st_size > 10_000
+    fit = Calibration(values={"friction": 0.4}, history={"loss": [2.0, 1.0], "friction": [0.2, 0.4]},
+                      gradient={"friction": 0.0}, result=result, loss=1.0, iterations=1, wall_s=0.0, stopped="test")
+    fig = plot_history(fit, truth={"friction": 0.66})
+    assert isinstance(fig, Figure) and len(fig.axes) == 2 and matplotlib.get_backend() == before

@@ -258,3 +258,25 @@ def test_both_solvers_move_a_prescribed_box_by_one_rule():
         assert np.allclose(np.asarray(obs.w)[1:], mean, atol=1e-9), plan.solver
         forces = np.asarray(obs.forces)[1:]
         assert np.all(forces[:, 1:3] == 0), plan.solver  # friction, contact
+
+
+def test_progress_in_a_notebook_is_one_bar_updated_in_place(monkeypatch):
+    """In a notebook kernel the bar is one display output updated in place (at most every
+    NOTEBOOK_EVERY seconds and at the end): HTML <progress> with the text bar as its plain
+    form; nothing goes to the stream. Outside a kernel no notebook display is found."""
+    import plungerjax.progress as progress
+
+    shown = []
+
+    class Stub:
+        def show(self, frac, text):
+            shown.append((frac, text))
+
+    clock = iter([0.0, 0.0, 0.1, 1.0, 1.2, 3.0])
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: next(clock))
+    bar = ProgressBar(2.0, notebook=Stub())
+    for t in (0.0, 0.5, 1.0, 1.5, 2.0):  # 0.5 s comes 0.1 s after the first update: not shown
+        bar.update(t)
+    assert [f for f, _ in shown] == [0.0, 0.5, 1.0] and "100.0%" in shown[-1][1]
+    assert progress.NotebookDisplay.running() is None  # pytest is no kernel
+    assert progress.bar_text(0.5, 10) == "[#####.....]"

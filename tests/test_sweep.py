@@ -147,8 +147,9 @@ def test_sweep_figure_overlays_two_sweeps(tmp_path):
     kw = dict(resolution="coarse", t_end=0.3)
     a = sweep(scene, "hydrostatic", start=[0.0, 0.02, 0.03], **kw)
     b = sweep(scene, "hydrostatic", start=[0.0, 0.03], density=[1330.0], **kw)
-    png = plot_sweep([a, b], tmp_path / "sweep.png")
-    assert png.stat().st_size > 10_000
+    png = tmp_path / "sweep.png"
+    fig = plot_sweep([a, b], png)
+    assert png.stat().st_size > 10_000 and fig.axes[0].lines
     assert leading_waves(a)["height"].shape == (3, 2)
 
 
