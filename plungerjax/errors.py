@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 
 class PlungerError(Exception):
     """Base class of plungerjax's own errors."""
@@ -21,6 +24,27 @@ class RecordError(PlungerError, ValueError):
     def __init__(self, path, problem: str):
         self.path, self.problem = str(path), problem
         super().__init__(f"{path}: {problem}")
+
+
+def readable_file(path) -> Path:
+    """`path` as a Path when it names a file this process can read; otherwise a RecordError
+    that says which of missing, a directory, unreadable or empty it is (every reader of a
+    user's file calls this first, so none of them dies in h5py's or the OS's traceback)."""
+    path = Path(path)
+    if not path.exists():
+        raise RecordError(path, "no such file")
+    if path.is_dir():
+        raise RecordError(path, "a folder, not a file")
+    if not os.access(path, os.R_OK):
+        raise RecordError(path, "not readable (permission denied)")
+    try:
+        with open(path, "rb") as f:
+            empty = not f.read(1)
+    except OSError as e:
+        raise RecordError(path, f"cannot be read ({e.strerror or e})") from None
+    if empty:
+        raise RecordError(path, "empty file")
+    return path
 
 
 class ResultsExist(PlungerError, FileExistsError):

@@ -43,7 +43,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .errors import RecordError, SceneError
+from .errors import RecordError, SceneError, readable_file
 from .plan import Plan
 from .provenance import provenance
 from .scenefile import scene_from_dict, scene_to_dict
@@ -322,6 +322,7 @@ def _dict_differences(prefix: str, old: dict, new: dict) -> list[str]:
 
 def _results_file(path):
     """The open HDF5 file of a plungerjax results file; RecordError for anything else."""
+    readable_file(path)
     try:
         f = h5py.File(path, "r")
     except OSError as e:
@@ -481,11 +482,7 @@ def read_records(path: str | os.PathLike, gauges_x=None) -> Records:
     gauges_x: the scene's gauge positions; every column must be one of them and each
     must have a column (the columns are returned in that order).
     """
-    path = Path(path)
-    if not path.is_file():
-        raise RecordError(path, "no such file")
-    if path.stat().st_size == 0:
-        raise RecordError(path, "empty file")
+    path = readable_file(path)
     if h5py.is_hdf5(path):
         with h5py.File(path, "r") as f:
             if "gauges/eta" not in f or "gauges/time" not in f:

@@ -24,7 +24,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from .errors import SceneError
+from .errors import SceneError, readable_file
 from .scene import Box, Column, Flume, Gauges, Physics, RunSettings, Scene, Solitary, Water, from_name
 
 _TABLES = {"flume": Flume, "water": Water, "box": Box, "gauges": Gauges, "run": RunSettings, "physics": Physics}
@@ -65,7 +65,9 @@ def scene_from_dict(doc: dict[str, Any], default_name: str = "scene") -> Scene:
 def read_scene_file(path: str | Path, **run: Any) -> Scene:
     """Read a TOML scene; `run` overrides keys of its [run] table."""
     path = Path(path)
-    if not path.is_file():
+    if path.exists():
+        readable_file(path)  # a folder, unreadable, empty: say which
+    else:
         raise SceneError("scene file", str(path), "an existing .toml file")
     try:
         doc = tomllib.loads(path.read_text())

@@ -380,7 +380,9 @@ def write_sweep(sweep_result: SweepResult, path) -> Path:
 
 def is_sweep_file(path) -> bool:
     """A results file with a /sweep group (written by `write_sweep`)."""
-    with h5py.File(path, "r") as f:
+    from .io import _results_file
+
+    with _results_file(path) as f:
         return "sweep" in f
 
 

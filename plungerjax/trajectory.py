@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .errors import RecordError
+from .errors import RecordError, readable_file
 
 
 class Trajectory(eqx.Module):
@@ -44,9 +44,7 @@ class Trajectory(eqx.Module):
     @classmethod
     def read(cls, path) -> Trajectory:
         """From a `time,z` CSV or a results file's `/body`."""
-        path = Path(path)
-        if not path.exists():
-            raise RecordError(path, "no such file")
+        path = readable_file(path)
         if path.suffix in (".h5", ".hdf5"):
             import h5py
 

@@ -1,5 +1,6 @@
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -279,3 +280,33 @@ def test_calibrate_from_a_box_record_checks_identifiability_first(tmp_path, caps
     assert "standard_error.friction" in err and "<= 1e-06" in err and not (tmp_path / "fit").exists()
     assert main(base) == 1
     assert "body_noise" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("given", ["folder", "empty", "unreadable"])
+def test_a_file_that_cannot_be_read_is_a_one_line_error_in_every_reader(given, tmp_path, capsys, monkeypatch):
+    """Records, box records, trajectories, results files and scene files given as a folder,
+    an empty file or a file without read permission: one line naming the file and what is
+    wrong, before any run (permission is faked: CI may run as root, who reads anything)."""
+    import plungerjax.errors as errors
+
+    bad, toml = tmp_path / "bad.csv", tmp_path / "bad.toml"
+    for path, text in ((bad, "time,z\n0,0.13\n"), (toml, "name = 'x'\n")):
+        if given == "folder":
+            path.mkdir()
+        else:
+            path.write_text("" if given == "empty" else text)
+    if given == "unreadable":
+        monkeypatch.setattr(errors.os, "access", lambda p, mode: Path(p) not in (bad, toml))
+    why = {"folder": "a folder, not a file", "empty": "empty file", "unreadable": "not readable (permission denied)"}
+    quick = ["--resolution", "coarse", "--t-end", "0.05", "--out", str(tmp_path / "out"), "--quiet"]
+    for args, path in ((["calibrate", "L10H10P3", "--param", "mu", "--records", str(bad)], bad),
+                       (["calibrate", "L10H10P3", "--param", "mu", "--records", str(bad), "--body-records", str(bad),
+                         "--noise", "0.001", "--body-noise", "0.001"], bad),
+                       (["run", "L10H10P3", "--solver", "rans", "--trajectory", str(bad), *quick], bad),
+                       (["run", "--from", str(bad)], bad),
+                       (["export", str(bad), "--gauges-csv", str(tmp_path / "g.csv")], bad),
+                       (["show", str(toml)], toml)):
+        assert main(args) == 1, args
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and str(path) in err and why[given] in err, (args, err)
+    assert not (tmp_path / "out").exists() and not (tmp_path / "g.csv").exists()
