@@ -7,7 +7,6 @@ the first z; after the last, at the last z. The velocity is the slope of the tab
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import equinox as eqx
 import jax
