@@ -1,11 +1,11 @@
-"""The run driver: `step(state, params)` scanned in chunks, observed, guarded.
+"""Running a case: `step(state, params)` scanned in chunks, observed, guarded.
 
 Two ways through the same step:
 
-- `run`: the host loop for one case. Jitted chunks of `chunk_outputs` records; between
-  chunks it checks the guards (NaN/Inf in the state, and the solver's limits, recorded at
-  every output), updates the progress bar, takes field snapshots and, if asked, writes a
-  state checkpoint from which `resume=True` continues with identical results.
+- `run`: the host loop for one case, through `driver.chunks` (the chunk loop `sweep`'s
+  batches share). Between chunks it checks the guards (NaN/Inf in the state, and the
+  solver's limits, recorded at every output), takes field snapshots and, if asked, writes
+  a state checkpoint from which `resume=True` continues with identical results.
 - `rollout`: one pure, traceable function for `jax.grad`, `jax.vmap` and `jax.jit`.
   Reverse mode is checkpointed (`checkpoint_scheme`): by default the state at every output
   is saved and each output's steps are recomputed once in the backward pass (one state
@@ -22,7 +22,6 @@ when it is being traced (under grad, vmap or jit), and returns a `Result` either
 
 from __future__ import annotations
 
-import logging
 import math
 import os
 import sys
@@ -35,53 +34,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .errors import SimulationDiverged
+from .driver import advance, check_guards, chunk_lengths, chunk_program, chunks, guard_limits, record, start
 from .progress import LOG, ProgressBar
-
-
-def _advance(solver, state, params, n_steps: int):
-    return lax.fori_loop(0, n_steps, lambda _, s: solver.step(s, params), state)
-
-
-def _finite(state) -> jax.Array:
-    leaves = [jnp.all(jnp.isfinite(x)) for x in jax.tree_util.tree_leaves(state)
-              if jnp.issubdtype(jnp.asarray(x).dtype, jnp.inexact)]
-    return jnp.all(jnp.stack(leaves)) if leaves else jnp.asarray(True)
-
-
-def _guard_values(solver, state, params):
-    """(finite flag, guard values); the limits are static floats, read by guard_limits."""
-    g = solver.guards(state, params)
-    return _finite(state), {k: jnp.asarray(v[0]) for k, v in g.items()}
-
-
-def _record(solver, state, params):
-    return solver.observe(state, params), _guard_values(solver, state, params)
-
-
-def _chunk_fn(solver, n_max: int, steps_per_output: int):
-    """Jitted chunk(state, params, n): advance n <= n_max records (n traced, so a chunk cut
-    short by a snapshot runs through the same compiled program: one compile per run, and
-    runs of one scene and plan share it through the persistent cache whatever their
-    t_end); returns the state and n_max records of observations and guard values, of
-    which the first n are the run's (the rest are zeros: slice them off)."""
-
-    def frame(state, params):
-        state = _advance(solver, state, params, steps_per_output)
-        return state, _record(solver, state, params)
-
-    @jax.jit
-    def chunk(state, params, n):
-        blank = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype),
-                                       jax.eval_shape(lambda s: _record(solver, s, params), state))
-
-        def one(s, i):
-            return lax.cond(i < n, lambda s: frame(s, params), lambda s: (s, blank), s)
-
-        return lax.scan(one, state, jnp.arange(n_max))
-
-    return chunk
-
 
 SAVED_STATES_BUDGET = 2**30  # [bytes] one saved state per output up to this, else nested segments
 GRADIENT_MEMORY_BUDGET = 6 * 2**30  # [bytes] what `checkpoint_interval` plans a gradient into
@@ -119,7 +73,7 @@ def checkpoint_scheme(state, n_outputs: int, checkpoint, steps_per_output: int =
 
 def step_residual_bytes(solver, params, state=None) -> int:
     """What reverse mode keeps per step it does not recompute [bytes]: the growth, from 4
-    to 8 steps, of the residuals the vjp of `_advance` (the loop a rollout's stretch runs)
+    to 8 steps, of the residuals the vjp of `driver.advance` (the loop a rollout's stretch runs)
     closes over, read from their shapes at trace time (nothing compiled or run; the
     difference cancels what the loop keeps once, its invariants). Against the growth of
     XLA's temporaries for the compiled gradient, which this replaced: the SpringChain toy
@@ -128,10 +82,10 @@ def step_residual_bytes(solver, params, state=None) -> int:
     state = jax.eval_shape(solver.init, params) if state is None else state  # shapes suffice
 
     def residuals(k):
-        def advance(s):
-            return _advance(solver, s, params, k)
+        def k_steps(s):
+            return advance(solver, s, params, k)
 
-        pullback = jax.eval_shape(lambda s: jax.vjp(advance, s)[1], state)
+        pullback = jax.eval_shape(lambda s: jax.vjp(k_steps, s)[1], state)
         return sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(pullback))
 
     return max(0, int(residuals(8) - residuals(4)) // 4)
@@ -178,12 +132,12 @@ def rollout(solver, params, plan, state=None, checkpoint=True):
     def frame(s, _):
         if within:
             q, r = divmod(spo, scheme)
-            s, _ = lax.scan(jax.checkpoint(lambda c, _: (_advance(solver, c, params, scheme), None)), s, None, length=q)
+            s, _ = lax.scan(jax.checkpoint(lambda c, _: (advance(solver, c, params, scheme), None)), s, None, length=q)
             if r:
-                s = jax.checkpoint(lambda c: _advance(solver, c, params, r))(s)
+                s = jax.checkpoint(lambda c: advance(solver, c, params, r))(s)
         else:
-            s = _advance(solver, s, params, spo)
-        return s, _record(solver, s, params)
+            s = advance(solver, s, params, spo)
+        return s, record(solver, s, params)
 
     if scheme == "nested":
         frame = jax.checkpoint(frame)
@@ -195,7 +149,7 @@ def rollout(solver, params, plan, state=None, checkpoint=True):
 
     if scheme == "nested" or grouped:
         outputs = jax.checkpoint(outputs)
-    first = _record(solver, state, params)
+    first = record(solver, state, params)
     state, recs = lax.scan(outputs, state, None, length=n_groups)
     recs = jax.tree_util.tree_map(lambda a: a.reshape((n_groups * group,) + a.shape[2:]), recs)
     parts = [jax.tree_util.tree_map(lambda a: a[None], first), recs]
@@ -205,59 +159,6 @@ def rollout(solver, params, plan, state=None, checkpoint=True):
         parts.append(tail)
     recs = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a), *parts)
     return state, recs[0], recs[1]
-
-
-def guard_limits(solver, params) -> dict:
-    """The guards' limits: static floats, read while tracing init and guards (nothing is
-    computed; op by op, the init's small ops were compiled one at a time, ~60 ms each)."""
-    limits = {}
-
-    def read(p):
-        limits.update({k: float(v[1]) for k, v in solver.guards(solver.init(p), p).items()})
-
-    jax.eval_shape(read, params)
-    return limits
-
-
-def _start(solver, params):
-    """The initial state and its record, as one compiled program (op by op, a grid run's
-    start compiled a few dozen small programs: 3.2 s against 0.8 s, coarse Case II)."""
-    def start(p):
-        state = solver.init(p)
-        return state, _record(solver, state, p)
-
-    return jax.jit(start)(params)
-
-
-def check_guards(finite, values, limits, plan, offset: int = 0) -> None:
-    """Raise SimulationDiverged at the first record that breaks a guard."""
-    finite = np.asarray(finite)
-    bad = [np.flatnonzero(~finite)]
-    for name, v in values.items():
-        v = np.asarray(v)
-        bad.append(np.flatnonzero(~(v <= limits[name])))
-    first = min((b[0] for b in bad if b.size), default=None)
-    if first is None:
-        if LOG.isEnabledFor(logging.DEBUG):
-            margins = ", ".join(f"{name} {float(np.max(v)):.3g} / {limits[name]:.3g}" for name, v in values.items())
-            LOG.debug("guards, largest of the chunk / limit: %s", margins)
-        return
-    k = offset + int(first)
-    step, t = k * plan.steps_per_output, k * plan.output_dt
-    if not finite[first]:
-        raise SimulationDiverged(step, t, "state", float("nan"), "finite (NaN or Inf found)", plan.dt_scale)
-    for name, v in values.items():
-        v = np.asarray(v)
-        if not v[first] <= limits[name]:
-            raise SimulationDiverged(step, t, name, float(v[first]), f"<= {limits[name]:.6g}", plan.dt_scale)
-
-
-def _chunk_plan(plan) -> list[int]:
-    """Chunk lengths (in records) covering n_outputs, ending at every snapshot."""
-    ends = set(range(plan.chunk_outputs, plan.n_outputs, plan.chunk_outputs))
-    ends |= {k for k in plan.snapshot_outputs if 0 < k < plan.n_outputs}
-    ends = sorted(ends | {plan.n_outputs})
-    return [b - a for a, b in zip([0] + ends[:-1], ends)]
 
 
 def run(solver, params, plan, *, progress=None, checkpoint_path=None, checkpoint_every: int = 0,
@@ -271,39 +172,30 @@ def run(solver, params, plan, *, progress=None, checkpoint_path=None, checkpoint
     from .io import load_checkpoint, save_checkpoint
 
     limits = guard_limits(solver, params)
-    state, rec = _start(solver, params)
+    state, rec = start(solver, params)
     check_guards(rec[1][0][None], {k: v[None] for k, v in rec[1][1].items()}, limits, plan)
     obs_parts, snapshots = [jax.tree_util.tree_map(lambda a: np.asarray(a)[None], rec[0])], {}
     if 0 in plan.snapshot_outputs:
         snapshots[0] = solver.fields(state)
-    lengths = _chunk_plan(plan)
     start_chunk = 0
     if resume and checkpoint_path is not None and Path(checkpoint_path).exists():
         state, obs_parts, snapshots, start_chunk = load_checkpoint(checkpoint_path, state, obs_parts[0], plan)
-    chunk = _chunk_fn(solver, plan.chunk_outputs, plan.steps_per_output)
+    chunk = chunk_program(solver, plan.chunk_outputs, plan.steps_per_output)
     LOG.info("%s", plan.describe())
     bar = ProgressBar(plan.t_end, enabled=progress)
-    done = sum(lengths[:start_chunk])
-    bar.update(done * plan.output_dt)
+    bar.update(sum(chunk_lengths(plan)[:start_chunk]) * plan.output_dt)
     try:
-        for i in range(start_chunk, len(lengths)):
-            n = lengths[i]
-            t_chunk = _time.perf_counter()
-            state, out = chunk(state, params, n)
-            obs, (finite, values) = jax.tree_util.tree_map(lambda a, n=n: np.asarray(a)[:n], out)
-            LOG.debug("chunk %d of %d: %d outputs in %.2f s%s", i + 1, len(lengths), n, _time.perf_counter() - t_chunk,
-                      " (compiling included)" if i == start_chunk else "")
-            check_guards(finite, values, limits, plan, offset=done + 1)
-            obs_parts.append(obs)
-            done += n
-            if done in plan.snapshot_outputs:
-                snapshots[done] = solver.fields(state)
-            bar.update(done * plan.output_dt)
-            last = i + 1 == len(lengths)
-            if checkpoint_path is not None and checkpoint_every and ((i + 1) % checkpoint_every == 0) and not last:
-                save_checkpoint(checkpoint_path, state, obs_parts, snapshots, i + 1, plan)
-            if stop_after_chunks is not None and i + 1 >= stop_after_chunks and not last:
-                raise KeyboardInterrupt(f"stopped after {i + 1} chunks (checkpoint at {checkpoint_path})")
+        for c in chunks(chunk, state, params, plan, start_chunk=start_chunk, bar=bar):
+            state = c.state
+            check_guards(*c.guards, limits, plan, offset=c.done - c.records + 1)
+            obs_parts.append(c.obs)
+            if c.done in plan.snapshot_outputs:
+                snapshots[c.done] = solver.fields(state)
+            last = c.index + 1 == c.count
+            if checkpoint_path is not None and checkpoint_every and (c.index + 1) % checkpoint_every == 0 and not last:
+                save_checkpoint(checkpoint_path, state, obs_parts, snapshots, c.index + 1, plan)
+            if stop_after_chunks is not None and c.index + 1 >= stop_after_chunks and not last:
+                raise KeyboardInterrupt(f"stopped after {c.index + 1} chunks (checkpoint at {checkpoint_path})")
     finally:
         bar.close()
     obs = jax.tree_util.tree_map(lambda *a: np.concatenate(a), *obs_parts)

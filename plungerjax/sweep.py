@@ -46,11 +46,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .driver import check_guards, chunk_program, chunks, guard_limits, record
 from .errors import SceneError, SimulationDiverged, SweepMemberFailed
 from .io import Result, atomic_path, write_result_into
 from .params import Params
 from .progress import ProgressBar
-from .simulate import _chunk_fn, _chunk_plan, _record, check_guards, guard_limits
 
 AXES = ("start", "friction", "alpha", "density", "depth", "length")
 ALIASES = {"drop_height": "start", "mu": "friction", "box_length": "length"}
@@ -234,20 +234,14 @@ def _run_batch(solver, params, plan, sharding, bar, t_done: float, strategy: str
     params = _place(params, sharding)
     batched = _vectorized if strategy == "vmap" else _one_by_one
     init = batched(solver.init)
-    record = batched(lambda s, p: _record(solver, s, p))
+    recorded = batched(lambda s, p: record(solver, s, p))
     state = init(params) if layouts is None else init(params, _place(layouts, sharding))
-    first_obs, first_guard = record(state, params)
+    first_obs, first_guard = recorded(state, params)
     parts, guards = [jax.tree_util.tree_map(lambda a: np.asarray(a)[:, None], first_obs)], [first_guard]
-    lengths = _chunk_plan(plan)
-    chunk = batched(_chunk_fn(solver, plan.chunk_outputs, plan.steps_per_output), in_axes=(0, 0, None))
-    done = 0
-    for n in lengths:
-        state, out = chunk(state, params, n)
-        obs, guard = jax.tree_util.tree_map(lambda a, n=n: np.asarray(a)[:, :n], out)  # (members, records)
-        parts.append(obs)
-        guards.append(guard)
-        done += n
-        bar.update(t_done + done * plan.output_dt)
+    chunk = batched(chunk_program(solver, plan.chunk_outputs, plan.steps_per_output), in_axes=(0, 0, None))
+    for c in chunks(chunk, state, params, plan, bar=bar, t_done=t_done, members=True):  # (members, records)
+        parts.append(c.obs)
+        guards.append(c.guards)
     obs = jax.tree_util.tree_map(lambda *a: np.concatenate(a, axis=1), *parts)
     failed = {}
     for i in range(obs.z.shape[0]):

@@ -87,3 +87,20 @@ def test_every_registered_solver_has_the_protocols_methods(name):
     scene = pj.from_name("L10H10P3", resolution="coarse", t_end=0.05)
     solver = get_solver(name, scene, pj.plan(scene, name))
     assert isinstance(solver, Solver)
+
+
+def test_one_chunk_loop_serves_every_host_driven_run():
+    """A compiled chunk program is built and run in driver.py's loop alone: `simulate.run`
+    and `sweep`'s batches go through `driver.chunks` (no second copy of the loop); the
+    driver imports of the package only its errors and the progress bar."""
+    calls = {}
+    for p in PACKAGE.rglob("*.py"):
+        tree = ast.parse(p.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in (
+                    "chunk", "chunks", "chunk_program"):
+                calls.setdefault(node.func.id, set()).add(p.relative_to(PACKAGE).as_posix())
+    assert calls["chunk"] == {"driver.py"}  # the compiled chunk is called inside the loop only
+    assert calls["chunks"] == {"simulate.py", "sweep.py"}
+    assert calls["chunk_program"] == {"simulate.py", "sweep.py"}
+    assert not import_graph()["plungerjax.driver"] - {"plungerjax.errors", "plungerjax.progress"}

@@ -7,9 +7,10 @@ import pytest
 from toy import Oscillator, ToyParams, toy_plan
 
 import plungerjax as pj
+from plungerjax.driver import chunk_lengths
 from plungerjax.errors import SimulationDiverged
 from plungerjax.progress import ProgressBar
-from plungerjax.simulate import _chunk_plan, rollout, run
+from plungerjax.simulate import rollout, run
 
 P = ToyParams(damping=jnp.asarray(0.3), stiffness=jnp.asarray(4.0))
 
@@ -82,14 +83,15 @@ def test_step_residual_bytes_is_what_the_compiled_gradient_keeps_per_step():
     measurement they replaced; measured equal on this toy, 1.0006x SPH, 1.05x grid)."""
     from toy import SpringChain
 
-    from plungerjax.simulate import _advance, step_residual_bytes
+    from plungerjax.driver import advance
+    from plungerjax.simulate import step_residual_bytes
 
     solver = SpringChain(toy_plan())
     state = solver.init(P)
 
     def temp(k):
         def total(s):
-            return sum(jnp.sum(x) for x in jax.tree_util.tree_leaves(_advance(solver, s, P, k))
+            return sum(jnp.sum(x) for x in jax.tree_util.tree_leaves(advance(solver, s, P, k))
                        if jnp.issubdtype(x.dtype, jnp.inexact))
 
         return jax.jit(jax.grad(total)).lower(state).compile().memory_analysis().temp_size_in_bytes
@@ -174,7 +176,7 @@ def test_resume_gives_identical_results(tmp_path):
 
 def test_chunks_end_at_snapshots_and_snapshots_are_taken():
     plan = toy_plan(n_steps=3000, chunk_outputs=10, snapshot_outputs=(0, 7, 25))
-    lengths = _chunk_plan(plan)
+    lengths = chunk_lengths(plan)
     ends = np.cumsum(lengths)
     assert ends[-1] == plan.n_outputs and 7 in ends and 25 in ends
     _, obs, snaps = run(Oscillator(plan), P, plan, progress=False)
