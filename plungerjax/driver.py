@@ -24,6 +24,7 @@ from jax import lax
 
 from .errors import SimulationDiverged
 from .progress import LOG
+from .protocol import Guard
 
 
 def advance(solver, state, params, n_steps: int):
@@ -37,9 +38,9 @@ def finite_state(state) -> jax.Array:
 
 
 def guard_values(solver, state, params):
-    """(finite flag, guard values); the limits are static floats, read by guard_limits."""
+    """(finite flag, guard values); the limits are static, read by guard_limits."""
     g = solver.guards(state, params)
-    return finite_state(state), {k: jnp.asarray(v[0]) for k, v in g.items()}
+    return finite_state(state), {k: jnp.asarray(v.value) for k, v in g.items()}
 
 
 def record(solver, state, params):
@@ -76,7 +77,8 @@ def guard_limits(solver, params) -> dict:
     limits = {}
 
     def read(p):
-        limits.update({k: float(v[1]) for k, v in solver.guards(solver.init(p), p).items()})
+        limits.update({k: Guard(None, float(v.limit), bool(v.step_limited))
+                       for k, v in solver.guards(solver.init(p), p).items()})
 
     jax.eval_shape(read, params)
     return limits
@@ -98,21 +100,24 @@ def check_guards(finite, values, limits, plan, offset: int = 0) -> None:
     bad = [np.flatnonzero(~finite)]
     for name, v in values.items():
         v = np.asarray(v)
-        bad.append(np.flatnonzero(~(v <= limits[name])))
+        bad.append(np.flatnonzero(~(v <= limits[name].limit)))
     first = min((b[0] for b in bad if b.size), default=None)
     if first is None:
         if LOG.isEnabledFor(logging.DEBUG):
-            margins = ", ".join(f"{name} {float(np.max(v)):.3g} / {limits[name]:.3g}" for name, v in values.items())
+            margins = ", ".join(f"{name} {float(np.max(v)):.3g} / {limits[name].limit:.3g}"
+                                for name, v in values.items())
             LOG.debug("guards, largest of the chunk / limit: %s", margins)
         return
     k = offset + int(first)
     step, t = k * plan.steps_per_output, k * plan.output_dt
     if not finite[first]:
-        raise SimulationDiverged(step, t, "state", float("nan"), "finite (NaN or Inf found)", plan.dt_scale)
+        raise SimulationDiverged(step, t, "state", float("nan"), "finite (NaN or Inf found)", plan.dt_scale,
+                                 step_limited=True)
     for name, v in values.items():
         v = np.asarray(v)
-        if not v[first] <= limits[name]:
-            raise SimulationDiverged(step, t, name, float(v[first]), f"<= {limits[name]:.6g}", plan.dt_scale)
+        if not v[first] <= limits[name].limit:
+            raise SimulationDiverged(step, t, name, float(v[first]), f"<= {limits[name].limit:.6g}", plan.dt_scale,
+                                     step_limited=limits[name].step_limited)
 
 
 def chunk_lengths(plan) -> list[int]:

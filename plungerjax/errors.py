@@ -62,20 +62,20 @@ class SolverNotAvailable(PlungerError, NotImplementedError):
 
 class SimulationDiverged(PlungerError, RuntimeError):
     """A run stopped by a guard: names step, time, quantity, value and limit; where a shorter
-    step may cure it, suggests DT_HINT_FACTOR times the run's dt_scale."""
+    step may cure it (the guard's `step_limited`, protocol.Guard), suggests DT_HINT_FACTOR
+    times the run's dt_scale."""
 
-    def __init__(self, step: int, time: float, quantity: str, value: float, limit: str, dt_scale: float = 1.0):
+    def __init__(self, step: int, time: float, quantity: str, value: float, limit: str, dt_scale: float = 1.0,
+                 step_limited: bool = False):
         self.step, self.time, self.quantity, self.value, self.limit = step, time, quantity, value, limit
-        self.dt_scale = dt_scale
+        self.dt_scale, self.step_limited = dt_scale, step_limited
         super().__init__(
             f"simulation diverged at step {step} (t = {time:.6g} s): {quantity} = {value:.6g}, limit {limit}"
-            f"{dt_hint(dt_scale) if quantity.split()[0] in STEP_LIMITED else ''}"
+            f"{dt_hint(dt_scale) if step_limited else ''}"
         )
 
 
-# guards that a shorter time step relieves, and what to say
-STEP_LIMITED = ("CFL", "Mach", "time", "density", "state")
-DT_HINT_FACTOR = 0.8
+DT_HINT_FACTOR = 0.8  # a step-limited guard's advice: this times the run's dt_scale
 
 
 def dt_hint(dt_scale: float = 1.0) -> str:

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 
 from .body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
 from .errors import SceneError
-from .protocol import Observation
+from .protocol import Guard, Observation
 
 
 class HydrostaticState(eqx.Module):
@@ -61,7 +61,7 @@ class HydrostaticSolver:
 
     def guards(self, state: HydrostaticState, params) -> dict:
         # the box must not sink through the flume bottom (the stop holds it above)
-        return {"box penetration below the bottom [m]": (-state.body.z, 0.5 * self.plan.stop_length)}
+        return {"box penetration below the bottom [m]": Guard(-state.body.z, 0.5 * self.plan.stop_length)}
 
     def fields(self, state) -> dict:
         return {}

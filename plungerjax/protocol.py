@@ -5,24 +5,36 @@ A solver is built from (scene, plan) and offers pure functions of (state, params
     init(params) -> state                 the state at t = 0 (the release); has a field `t`
     step(state, params) -> state          one fixed step of plan.dt
     observe(state, params) -> Observation what the gauges, the body and the diagnostics read
-    guards(state, params) -> {name: (value, limit)}
+    guards(state, params) -> {name: Guard}
                                           run-time checks: the run stops when value > limit
-                                          (or is not finite)
+                                          (or is not finite); a Guard says whether a
+                                          shorter time step relieves it
     fields(state) -> {name: array}        field snapshots (host side, optional)
 
-The driver (simulate.py) adds chunking, progress, guards, checkpointed gradients. This
+The driver (driver.py, simulate.py) adds chunking, progress, guards, checkpointed gradients. This
 module imports only jax and equinox: the solvers import it, the registry (solver.py)
 imports the solvers, and nothing here imports back.
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import equinox as eqx
 import jax
 
 FORCE_NAMES = ("fluid", "friction", "contact", "normal")
+
+
+class Guard(NamedTuple):
+    """One run-time check of a solver: the run stops where `value` (traced) exceeds `limit`
+    (a static float) or is not finite. `step_limited`: a shorter time step relieves it (a
+    speed or step bound: the error then advises a smaller dt_scale); a wall crossed, a
+    neighbour list overfull or a box through the bottom is not."""
+
+    value: Any
+    limit: float
+    step_limited: bool = False
 
 
 class Observation(eqx.Module):

@@ -236,7 +236,7 @@ def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=No
         limits = guard_limits(sol, params)
         ok = jnp.all(finite)
         for k, v in values.items():
-            ok = ok & jnp.all(v <= limits[k])
+            ok = ok & jnp.all(v <= limits[k].limit)
         obs = eqx.error_if(obs, ~ok, f"{solver} run diverged (NaN/Inf or a guard: {', '.join(limits)}); "
                            "rerun outside jit/grad/vmap for the step and the cause")
         snapshots, ckpt = {}, None

@@ -92,7 +92,7 @@ def test_every_registered_solver_has_the_protocols_methods(name):
 def test_one_chunk_loop_serves_every_host_driven_run():
     """A compiled chunk program is built and run in driver.py's loop alone: `simulate.run`
     and `sweep`'s batches go through `driver.chunks` (no second copy of the loop); the
-    driver imports of the package only its errors and the progress bar."""
+    driver imports of the package only its errors, the progress bar and the protocol."""
     calls = {}
     for p in PACKAGE.rglob("*.py"):
         tree = ast.parse(p.read_text())
@@ -103,4 +103,4 @@ def test_one_chunk_loop_serves_every_host_driven_run():
     assert calls["chunk"] == {"driver.py"}  # the compiled chunk is called inside the loop only
     assert calls["chunks"] == {"simulate.py", "sweep.py"}
     assert calls["chunk_program"] == {"simulate.py", "sweep.py"}
-    assert not import_graph()["plungerjax.driver"] - {"plungerjax.errors", "plungerjax.progress"}
+    assert not import_graph()["plungerjax.driver"] - {"plungerjax.errors", "plungerjax.progress", "plungerjax.protocol"}

@@ -79,11 +79,33 @@ def test_dt_scale_shortens_the_step_and_is_bounded():
     for bad in (0.0, -1.0, 11.0):
         with pytest.raises(pj.SceneError, match="dt_scale"):
             pj.plan(scene, "rans", resolution="coarse", dt_scale=bad)
-    assert "dt_scale=0.8" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5"))
+    assert "dt_scale=0.8" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5", step_limited=True))
     # the advice is relative to the run's own step: a run at dt x 4 is told x 3.2, not 0.8
     assert half.dt_scale == 0.5 and base.dt_scale == 1.0
-    assert "dt_scale=3.2" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5", dt_scale=4.0))
+    assert "dt_scale=3.2" in str(SimulationDiverged(9, 0.1, "CFL (per VOF sweep)", 0.52, "<= 0.5", dt_scale=4.0,
+                                                    step_limited=True))
     assert "dt_scale" not in str(SimulationDiverged(9, 0.1, "water particles through a wall", 1, "<= 0"))
+
+
+@pytest.mark.parametrize("solver", ["rans", "sph", "hydrostatic"])
+def test_every_guard_is_typed_and_says_whether_a_shorter_step_relieves_it(solver):
+    """The solvers' guards are protocol.Guard records with static limits; the speed and step
+    bounds (CFL, Mach, density deviation, force time step) are step-limited, the others
+    (walls crossed, lists overfull, the bottom) are not: the advice to shorten the step comes
+    from the guard, not from its name's first word."""
+    from plungerjax.driver import guard_limits
+    from plungerjax.protocol import Guard
+    from plungerjax.solver import get_solver
+
+    scene = pj.from_name("L10H10P3")
+    plan = pj.plan(scene, solver, resolution="coarse", t_end=0.01)
+    limits = guard_limits(get_solver(solver, scene, plan), scene.params())
+    assert limits and all(isinstance(g, Guard) and isinstance(g.limit, float) for g in limits.values())
+    limited = {name for name, g in limits.items() if g.step_limited}
+    expected = {"rans": {"CFL (per VOF sweep)"}, "hydrostatic": set(),
+                "sph": {"Mach number max|v| / c0", "density deviation max|rho/rho0 - 1|",
+                        "time step over its force limit dt / (0.25 sqrt(h/|a|max))"}}
+    assert limited == expected[solver]
 
 
 def test_outlet_buffer_crops_the_grid_domain_and_is_bounded():

@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 
 import plungerjax as pj
-from plungerjax.protocol import Observation
+from plungerjax.protocol import Guard, Observation
 
 
 class ToyParams(eqx.Module):
@@ -39,7 +39,7 @@ class Oscillator:
                            water_volume=jnp.zeros_like(s.x), diagnostics={"energy": 0.5 * (s.v**2 + p.stiffness * s.x**2)})
 
     def guards(self, s, p):
-        return {"|x|": (jnp.abs(s.x), self.limit)}
+        return {"|x|": Guard(jnp.abs(s.x), self.limit)}
 
     def fields(self, s):
         return {"x": jnp.full((3, 2), s.x)}
@@ -81,7 +81,7 @@ class SpringChain:
                            water_volume=jnp.sum(s.x), diagnostics={})
 
     def guards(self, s, p):
-        return {"|x|": (jnp.max(jnp.abs(s.x)), 10.0)}
+        return {"|x|": Guard(jnp.max(jnp.abs(s.x)), 10.0)}
 
     def fields(self, s):
         return {"x": s.x[:, None]}

@@ -31,7 +31,7 @@ from ..body import (BodyModel, BodyState, FluidForce, body_init, body_step, pres
 from ..errors import SceneError
 from ..gauges import eta_at
 from ..scene import NU_WATER, RHO_WATER, G
-from ..protocol import Observation
+from ..protocol import Guard, Observation
 from ..waves import solitary_celerity, solitary_surface
 from . import freesurface as fs
 from . import turbulence as turb
@@ -435,10 +435,10 @@ class RansSolver:
         return jnp.maximum(cu, cw)
 
     def guards(self, s: RansState, params) -> dict:
-        g = {"CFL (per VOF sweep)": (self.cfl(s), 0.5),
-             "CG iterations": (s.cg_iterations.astype(s.F.dtype), 3 * 199.0)}
+        g = {"CFL (per VOF sweep)": Guard(self.cfl(s), 0.5, step_limited=True),
+             "CG iterations": Guard(s.cg_iterations.astype(s.F.dtype), 3 * 199.0)}
         if self.box is not None:
-            g["box penetration below the bottom [m]"] = (-s.body.z, 0.5 * self.plan.stop_length)
+            g["box penetration below the bottom [m]"] = Guard(-s.body.z, 0.5 * self.plan.stop_length)
         return g
 
     def fields(self, s: RansState) -> dict:

@@ -55,7 +55,7 @@ import numpy as np
 from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_step, still_water_forces
 from ..errors import SceneError
 from ..scene import RHO_WATER, G
-from ..protocol import Observation
+from ..protocol import Guard, Observation
 from .forces import Constants, Rates, boundary_range, boundary_sums, continuity, pressure, water_sums
 from .kernels import line_kernel
 from .neighbours import CellGrid, pair_list, sort_order
@@ -401,19 +401,20 @@ class SphSolver:
         dt_force = 0.25 * jnp.sqrt(self.plan.h / jnp.maximum(s.a_max, 1e-12))
         g = {
             f"neighbour run (longest {2 * self.grid.reach + 1}-cell run, cells of {self.grid.size:.4g} m)":
-                (s.occupancy.astype(s.x.dtype), float(self.grid.width)),
+                Guard(s.occupancy.astype(s.x.dtype), float(self.grid.width)),
             f"neighbour list (water within 2h + skin = {self.radius:.4g} m)":
-                (s.listed[0].astype(s.x.dtype), float(self.list_width)),
+                Guard(s.listed[0].astype(s.x.dtype), float(self.list_width)),
             f"boundary neighbour list (water within {self.radius_b:.4g} m)":
-                (s.listed[1].astype(s.x.dtype), float(self.list_width_b)),
-            "water particles through a wall": (self.escaped(s), 0.0),
-            "Mach number max|v| / c0": (self.max_speed(s) / self.plan.c0, MACH_LIMIT),
-            "density deviation max|rho/rho0 - 1|": (self.density_error(s), DENSITY_LIMIT),
-            "time step over its force limit dt / (0.25 sqrt(h/|a|max))": (self.plan.dt / dt_force, 1.0),
+                Guard(s.listed[1].astype(s.x.dtype), float(self.list_width_b)),
+            "water particles through a wall": Guard(self.escaped(s), 0.0),
+            "Mach number max|v| / c0": Guard(self.max_speed(s) / self.plan.c0, MACH_LIMIT, step_limited=True),
+            "density deviation max|rho/rho0 - 1|": Guard(self.density_error(s), DENSITY_LIMIT, step_limited=True),
+            "time step over its force limit dt / (0.25 sqrt(h/|a|max))":
+                Guard(self.plan.dt / dt_force, 1.0, step_limited=True),
         }  # fmt: skip
         if self.box is not None:
-            g["water particles inside the box"] = (self.inside_box(s, params.length), 0.0)
-            g["box penetration below the bottom [m]"] = (-s.body.z, 0.5 * self.plan.stop_length)
+            g["water particles inside the box"] = Guard(self.inside_box(s, params.length), 0.0)
+            g["box penetration below the bottom [m]"] = Guard(-s.body.z, 0.5 * self.plan.stop_length)
         return g
 
     def fields(self, s: SphState) -> dict:
