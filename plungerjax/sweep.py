@@ -51,6 +51,7 @@ from .errors import SceneError, SimulationDiverged, SweepMemberFailed
 from .io import Result, atomic_path, write_result_into
 from .params import Params
 from .progress import ProgressBar
+from .simulate import state_bytes
 
 AXES = ("start", "friction", "alpha", "density", "depth", "length")
 ALIASES = {"drop_height": "start", "mu": "friction", "box_length": "length"}
@@ -179,14 +180,9 @@ def member_params(base: Params, values: dict, dtype) -> Params:
     return p.replace(**{k: jnp.asarray(v, dtype) for k, v in values.items()})
 
 
-def state_bytes(solver, params1) -> int:
-    shapes = jax.eval_shape(solver.init, params1)
-    return sum(math.prod(x.shape) * x.dtype.itemsize for x in jax.tree_util.tree_leaves(shapes))
-
-
 def default_batch_size(solver, params1, n: int, n_devices: int, budget: int = MEMORY_BUDGET) -> int:
     """Members per batch: the budget over WORK_FACTOR states each, a multiple of the devices."""
-    per = WORK_FACTOR * state_bytes(solver, params1)
+    per = WORK_FACTOR * state_bytes(jax.eval_shape(solver.init, params1))  # shapes suffice
     b = max(1, min(n, budget // max(per, 1)))
     if b >= n_devices:
         b -= b % n_devices
