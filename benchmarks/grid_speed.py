@@ -5,7 +5,8 @@ Reports, per precision: compile time apart; wall seconds per simulated second (m
 repeats of a fixed window of steps, started from the state at t = 0.2 s, box falling);
 CG iterations per step (three solves: phi0, phi1 and the exact-volume solve); and the
 split of a step among turbulence, connectivity (the flood fill that finds enclosed air),
-momentum advection, the pressure solve (with the box coupling) and VOF, each part jitted
+the momentum predictor (walls, advection, stresses, gravity, the bed and the outlet), the
+pressure solve (with the box coupling) and VOF, each the solver's own stage method jitted
 alone on the same state (median of repeats). Ratios: float64 over float32 (same process).
 The host's speed (`_common.host_reference`) at the start and at the end (in `machine`).
 
@@ -27,43 +28,28 @@ from _common import comma_list, compile_and_time, host_reference, median_call, w
 from jax import lax  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
-from plungerjax.rans.momentum import advection  # noqa: E402
-from plungerjax.rans.solver import _advect  # noqa: E402
 from plungerjax.simulate import run  # noqa: E402
 from plungerjax.solver import get_solver  # noqa: E402
 
 
-def predictor(solver, s, params):
-    """What `RansSolver.step` has before its pressure solve, from state s (free-slip bed):
-    (start geometry, predicted geometry and pressure cells, u*, w*, walls applied)."""
-    geom = solver.geometry(s.body.z, solver.box_at(params))
-    _, _, fx, fz = solver.stresses(s)
-    u0, w0 = solver.walls(s.u, s.w, geom[1], geom[2], s.body.w)
-    dt = solver.plan.dt
-    adv_u, adv_w = advection(u0, w0, solver.dx, solver.dz)
-    u = u0 + dt * (-adv_u + fx)
-    predicted = solver.predicted_cells(s, params, geom)
-    w = w0 + dt * (-adv_w + fz - pj.scene.G * solver.gravity_share(s.F, geom[0], predicted[1]))
-    if solver.plan.outlet == "radiation":
-        u = u.at[-1].set(solver.radiate(s, params)[-1])
-    return geom, predicted, u0, w0, u, w
-
-
 def stage_split(solver, s, params):
-    """Seconds per call of each part of the step, jitted alone on state s."""
+    """Seconds per call of each stage of `RansSolver.step`, jitted alone on state s through
+    the solver's own methods (those the step calls, in its order: nothing copied here)."""
     box = solver.box_at(params)
-    dt = solver.plan.dt
-    geom, predicted, u0, w0, u, w = jax.jit(lambda s: predictor(solver, s, params))(s)
+    geom = jax.jit(lambda s: solver.geometry(s.body.z, box))(s)
+    _, _, fx, fz = jax.jit(solver.stresses)(s)
+    predicted = jax.jit(lambda s: solver.predicted_cells(s, params, geom))(s)
+    momentum = jax.jit(lambda s, fx, fz: solver.predictor(s, params, geom, predicted, fx, fz))
+    u, w = momentum(s, fx, fz)
     proj = jax.jit(lambda s, u, w: solver.coupled_projection(s, u, w, params, geom, predicted))
-    u1, w1, *_, geom1 = proj(s, u, w)
-    V_new = box.open_volume(s.body.z)
+    u1, w1, _, _, _, body, _, geom1 = proj(s, u, w)
+    V_new = box.open_volume(body.z)
     parts = {
         "turbulence": median_call(jax.jit(solver.stresses), s),
         "connectivity": median_call(jax.jit(lambda s: solver.predicted_cells(s, params, geom)), s),
-        "momentum_advection": median_call(jax.jit(lambda u, w: advection(u, w, solver.dx, solver.dz)), u0, w0),
+        "momentum": median_call(momentum, s, fx, fz),
         "pressure_and_box": median_call(proj, s, u, w),
-        "vof": median_call(jax.jit(lambda F, u, w: _advect(F, u, w, s.parity, dt, solver.dx, solver.dz, geom1,
-                                                           V_new)), s.F, u1, w1),
+        "vof": median_call(jax.jit(lambda s, u, w: solver.advect_fraction(s, u, w, geom1, V_new, box)), s, u1, w1),
         "whole_step": median_call(jax.jit(lambda s: solver.step(s, params)), s),
     }
     parts["parts_sum"] = sum(v for k, v in parts.items() if k != "whole_step")

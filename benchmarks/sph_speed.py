@@ -30,14 +30,12 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import jax.numpy as jnp
 from _common import comma_list, compile_and_time, median_call, write
 from jax import lax
 
 import plungerjax as pj
 from plungerjax.simulate import run
 from plungerjax.solver import get_solver
-from plungerjax.sph.forces import boundary_sums, continuity, water_sums
 
 REFERENCE = {"pysph": 2.0e5, "jax_sph": 1.0e5, "dualsphysics_cpu": 1.3e6}  # per CPU-second (the issue)
 DAM_BREAK_20K_DP = 0.01  # [m] PySPH's 1 m x 2 m column at 1 cm: 20,000 water particles, the issue's reference size
@@ -45,19 +43,17 @@ DAM_BREAK_20K_FROM = 0.2  # [s] timed from the collapsing column, the lists rebu
 
 
 def stage_split(solver, s, params):
-    """Each stage jitted alone on the state at 0.25 s: a list build (sort and both
-    lists), the three pair passes over the lists, and a whole step; with the share of
+    """Each stage jitted alone on the state at 0.25 s, through the solver's own methods (the
+    ones its step calls): a list build (sort and both lists), the three pair passes over
+    the lists, and a whole step; with the share of
     steps that rebuilt the lists over the timed window (`build_fraction`, filled in by
     the caller), build x fraction + passes estimates a step."""
-    k = solver.k
     s2, _ = solver.rates(s, params)
     parts = {
         "list_build": median_call(jax.jit(solver.rebuild), s),
-        "water_momentum": median_call(jax.jit(lambda s: water_sums(k, params.alpha, s.x, s.z, s.u, s.w, s.rho,
-                                                                   s.mass, s.pairs)), s2),
-        "boundary": median_call(jax.jit(lambda s: boundary_sums(k, s.bx, s.bz, s.bnx, s.bnz, 0.0 * s.bz, s.x, s.z,
-                                                                s.u, s.w, s.mass, s.pairs_b)), s2),
-        "continuity": median_call(jax.jit(lambda s: continuity(k, s.x, s.z, s.u, s.w, s.rho, s.mass, s.pairs)), s2),
+        "water_momentum": median_call(jax.jit(lambda s: solver.water_rates(s, params)), s2),
+        "boundary": median_call(jax.jit(solver.boundary_rates), s2),
+        "continuity": median_call(jax.jit(lambda s: solver.density_rate(s, s.u, s.w)), s2),
         "whole_step": median_call(jax.jit(lambda s: solver.step(s, params)), s),
     }
     parts["parts_sum"] = sum(v for n, v in parts.items() if n != "whole_step")

@@ -25,14 +25,16 @@ def speed_table(d) -> list[str]:
     rows = [f"Grid solver speed, Case II at the {d.get('resolution', 'paper')} grid ({m['device']}, {m['cpu_count']} cores, "
             f"jax {m['jax']}, {m['date'][:10]}; `benchmarks/grid_speed.py`):", "",
             "| precision | grid | dt [s] | wall s / simulated s | compile [s] | CG its / step (3 solves) "
-            "| turbulence | connectivity | advection | pressure + box | VOF | whole step [ms] |",
+            "| turbulence | connectivity | momentum | pressure + box | VOF | whole step [ms] |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p, r in d["precisions"].items():
-        s = r.get("stage_split_s", {})  # absent: grid_speed.py --no-split
+        s = dict(r.get("stage_split_s", {}))  # absent: grid_speed.py --no-split
+        if "momentum_advection" in s:  # results measured before the split timed the whole predictor
+            s["momentum"] = s.pop("momentum_advection")
         rows.append(f"| {p} | {r['grid'][0]} x {r['grid'][1]} | {r['dt']:.2e} | {r['wall_s_per_simulated_s']:.0f} "
                     f"| {r['compile_s']:.1f} | {r['cg_iterations_per_step']['mean']:.1f} "
                     + " ".join(f"| {1e3 * s[k]:.1f} ms" if k in s else "| -"
-                               for k in ("turbulence", "connectivity", "momentum_advection", "pressure_and_box", "vof"))
+                               for k in ("turbulence", "connectivity", "momentum", "pressure_and_box", "vof"))
                     + (f" | {1e3 * s['whole_step']:.1f} |" if s else " | - |"))
     rows.append("")
     ratio = d.get("ratio_float64_over_float32")

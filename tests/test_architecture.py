@@ -104,3 +104,16 @@ def test_one_chunk_loop_serves_every_host_driven_run():
     assert calls["chunks"] == {"simulate.py", "sweep.py"}
     assert calls["chunk_program"] == {"simulate.py", "sweep.py"}
     assert not import_graph()["plungerjax.driver"] - {"plungerjax.errors", "plungerjax.progress", "plungerjax.protocol"}
+
+
+def test_benchmarks_time_the_solvers_own_code():
+    """No benchmark or calibration study imports a private name of the package (grid_speed
+    copied the step's predictor and imported rans.solver._advect; it now times the solver's
+    own stage methods, as sph_speed does): a change to a step changes what they time."""
+    root = PACKAGE.parent
+    private = []
+    for p in sorted((root / "benchmarks").glob("*.py")) + sorted((root / "calibrate").glob("*.py")):
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("plungerjax"):
+                private += [f"{p.name}: {node.module}.{a.name}" for a in node.names if a.name.startswith("_")]
+    assert not private

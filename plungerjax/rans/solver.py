@@ -345,12 +345,18 @@ class RansSolver:
                 u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params, geometry, predicted)
                 V_new = box.open_volume(body.z)
         with jax.named_scope("vof"):
-            F, clipped, out = _advect(s.F, u, w, s.parity, dt, dx, dz, geometry, V_new)
-            if self.box is not None:
-                F = merge_slivers(F, V_new, self.submerged_beside(F, box))
+            F, clipped, out = self.advect_fraction(s, u, w, geometry, V_new, box)
         return RansState(t=s.t + dt, u=u, w=w, F=F, phi=phi, parity=1 - s.parity, cg_iterations=its,
                          clipped=s.clipped + clipped * dx * dz, outflow=s.outflow + out * dx * dz, k=k, eps=eps,
                          body=body, forces=forces, phi1=phi1)
+
+    def advect_fraction(self, s: RansState, u, w, geometry, V_new, box):
+        """(F, clipped, outflow) one step on: the VOF advection with the step's final
+        velocities (vof.py), the slivers beside the box merged (rans/box.py)."""
+        F, clipped, out = _advect(s.F, u, w, s.parity, self.plan.dt, self.dx, self.dz, geometry, V_new)
+        if box is not None:
+            F = merge_slivers(F, V_new, self.submerged_beside(F, box))
+        return F, clipped, out
 
     def predictor(self, s: RansState, params, geometry, predicted, fx, fz):
         """u* = u + dt [-(u.grad)u + div(sigma) + g] (momentum.py) with the outlet face from

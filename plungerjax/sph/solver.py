@@ -315,10 +315,24 @@ class SphSolver:
         with jax.named_scope("neighbours"):
             s = self.refresh(s)
         with jax.named_scope("pair_sums"):
-            ax, az = water_sums(self.k, params.alpha, s.x, s.z, s.u, s.w, s.rho, s.mass, s.pairs)
-            bw = jnp.where(self.on_box, s.body.w, 0.0).astype(s.x.dtype)
-            wx, wz, fx, fz = boundary_sums(self.k, s.bx, s.bz, s.bnx, s.bnz, bw, s.x, s.z, s.u, s.w, s.mass, s.pairs_b)
+            ax, az = self.water_rates(s, params)
+            wx, wz, fx, fz = self.boundary_rates(s)
         return s, Rates(ax=ax + wx, az=az + wz, fx=fx, fz=fz)
+
+    def water_rates(self, s: SphState, params):
+        """The water particles' accelerations from each other (ax, az): pressure, artificial
+        viscosity (forces.water_sums over the pair list)."""
+        return water_sums(self.k, params.alpha, s.x, s.z, s.u, s.w, s.rho, s.mass, s.pairs)
+
+    def boundary_rates(self, s: SphState):
+        """(wx, wz, fx, fz): the water's accelerations from the wall and box particles and the
+        forces on those (forces.boundary_sums); the box's particles move with the body's w."""
+        bw = jnp.where(self.on_box, s.body.w, 0.0).astype(s.x.dtype)
+        return boundary_sums(self.k, s.bx, s.bz, s.bnx, s.bnz, bw, s.x, s.z, s.u, s.w, s.mass, s.pairs_b)
+
+    def density_rate(self, s: SphState, u, w):
+        """d rho / dt of every water particle at velocities (u, w) (forces.continuity)."""
+        return continuity(self.k, s.x, s.z, u, w, s.rho, s.mass, s.pairs)
 
     def box_force(self, s: SphState, r: Rates, params) -> FluidForce:
         fz = jnp.sum(jnp.where(self.on_box, r.fz, 0.0))
@@ -347,7 +361,7 @@ class SphSolver:
         with jax.named_scope("integrate"):
             u = s.u + dt * r.ax
             w = jnp.where(s.active, s.w + dt * (r.az - G), 0.0)  # padding: no pairs, no gravity
-            drho = continuity(self.k, s.x, s.z, u, w, s.rho, s.mass, s.pairs)  # new velocities
+            drho = self.density_rate(s, u, w)  # at the new velocities
         a = jnp.max(jnp.where(s.active, jnp.sqrt(r.ax * r.ax + (r.az - G) ** 2), 0.0))
         return eqx.tree_at(lambda q: (q.t, q.n, q.x, q.z, q.u, q.w, q.rho, q.bz, q.body, q.forces, q.a_max), s,
                            (t_new, n_new, s.x + dt * u, s.z + dt * w, u, w, s.rho + dt * drho,
