@@ -3,7 +3,7 @@ steps a gradient spans (checkpointed), and with the batch size of a vmapped swee
 benchmarks, item 5).
 
 1. Size. Case II (L10H10P3), float32, the grid and SPH at spacings of the paper's times
-   2, 1.43 (20/14: the box front on a cell face, plan.box_on_faces) and 1 (coarse to
+   2, 1.43 (20/14: the box front on a cell face, rans/plan.box_on_faces) and 1 (coarse to
    paper; `--fine` adds 0.71, 20/28), a fixed window
    of steps from t = 0 timed (median of repeats, compile apart): seconds per step, per
    cell-step or particle-step, and XLA's memory for the compiled window (arguments, outputs

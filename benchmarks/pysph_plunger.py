@@ -74,7 +74,7 @@ from plungerjax.trajectory import Trajectory
 HERE = Path(__file__).resolve().parent
 CASE_SCRIPT = HERE / "pysph_plunger_case.py"
 CACHE = RESULTS / "quick" / "pysph_plunger"
-HDX = 1.3  # h / dp, as ours (plungerjax.plan.H_OVER_DP) and PySPH's dam break
+HDX = 1.3  # h / dp, as ours (plungerjax.sph.plan.H_OVER_DP) and PySPH's dam break
 WALL_LAYERS = 3  # the Wendland quintic reaches 2h = 2.6 dp: three rows fill it
 ALPHA = 0.07  # the paper's artificial viscosity (ours too)
 CFL = 0.25  # the first step, CFL h / c0 (then PySPH's adaptive step)

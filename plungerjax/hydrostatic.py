@@ -17,6 +17,7 @@ import jax.numpy as jnp
 from .body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
 from .errors import SceneError
 from .protocol import Guard, Observation
+from .rans import plan as grid_plan
 
 
 class HydrostaticState(eqx.Module):
@@ -65,3 +66,18 @@ class HydrostaticSolver:
 
     def fields(self, state) -> dict:
         return {}
+
+
+class Planning:
+    """The still-water reference is planned as the grid is (domain, cells, dt: rans/plan.py);
+    it has no enclosed air to keep or vent."""
+
+    domain_length = staticmethod(grid_plan.domain_length)
+    discretise = staticmethod(grid_plan.discretise)
+    describe = staticmethod(grid_plan.describe)
+
+    @staticmethod
+    def check_switches(fields: dict) -> None:
+        if "air" in fields:
+            raise SceneError("air", fields["air"], "not set for this solver: the grid alone has enclosed air to keep "
+                             "or vent (the hydrostatic reference has no flow)")

@@ -60,17 +60,14 @@ from dataclasses import dataclass
 
 from .choices import PRESETS, SOLVERS, SWITCH_CHOICES, check_switch  # noqa: F401  (the plan's names)
 from .errors import SceneError
-from .scene import NU_WATER, T_END_MAX, G, Scene
+from .scene import T_END_MAX, G, Scene
+from .solver import planning
 
-CFL_GRID = 0.5
 SPLASH = 1.5  # flow speeds near the box over its free-fall speed (module docstring)
 PAPER_DENSITY, HEAVY_EXPONENT = 1330.0, 0.75  # box speeds grow with density above the paper's (docstring)
 DT_SCALE_MAX = 10.0  # the plan switch dt_scale multiplies the bounds' dt (stability studies go past 1:
 # benchmarks/stability.py found no SPH failure up to 4, the old ceiling; the guards still stop a run)
-CFL_SPH = 0.2
-H_OVER_DP = 1.3  # SPH smoothing length over particle spacing (sph/solver.py: why)
 OUTLET_BUFFER = 0.55  # [m] beyond the last gauge to the grid's outlet (paper: 1.40 - 0.85)
-NX_MULTIPLE, NZ_MULTIPLE = 8, 16  # cell counts rounded up so multigrid can coarsen
 
 
 @dataclass(frozen=True)
@@ -161,24 +158,16 @@ class Plan:
 
     def describe(self) -> str:
         """A human-readable summary (`plungerjax show`)."""
+        spacing, physics = planning(self.solver).describe(self)
         lines = [f"plan ({self.solver}, {self.resolution}, {self.precision}):"]
         lines.append(f"  domain          {self.length:.4g} m x {self.height:.4g} m, outlet: {self.outlet}")
-        if self.solver == "sph":
-            lines.append(f"  particles       dp = {self.dp * 1e3:.3g} mm, h = {self.h * 1e3:.3g} mm, c0 = {self.c0:.3g} m/s")
-        else:
-            lines.append(f"  grid            {self.nx} x {self.nz} cells, dx = {self.dx * 1e3:.3g} mm, dz = {self.dz * 1e3:.3g} mm")
+        lines.append(spacing)
         lines.append(f"  time step       dt = {self.dt:.4g} s ({self.n_steps} steps to t = {self.t_end:.4g} s; u_max = {self.u_max:.3g} m/s)")
         lines.append(f"  output          every {self.steps_per_output} steps ({1 / self.output_dt:.4g} Hz), {self.n_outputs} records")
         if self.snapshot_outputs:
             times = ", ".join(f"{k * self.output_dt:.3g}" for k in self.snapshot_outputs)
             lines.append(f"  snapshots       t = {times} s")
-        if self.solver == "sph":
-            diffusion = f"delta-SPH {self.density_diffusion:g}" if self.density_diffusion else "none"
-            lines.append(f"  physics         kernel: {self.sph_kernel}, density diffusion: {diffusion}, "
-                         f"box: {self.box_motion}, friction: {self.friction_model}")
-        else:
-            lines.append(f"  physics         turbulence: {self.turbulence}, friction: {self.friction_model}, "
-                         f"bottom: {self.bottom}, enclosed air: {self.air}")
+        lines.append(physics)
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -209,72 +198,6 @@ def _domain_height(scene: Scene, flume_height: float) -> float:
         top = max(top, scene.box_bottom0() + scene.box.height)
     headroom = max(0.05, 0.6 * max(w.depth, top - scene.box.height if scene.box else top))
     return min(flume_height, top + headroom)
-
-
-def _domain_length(scene: Scene, solver: str, outlet_buffer: float = OUTLET_BUFFER) -> float:
-    x_far = max(scene.gauges.x)
-    if scene.water.column is not None:
-        x_far = max(x_far, scene.water.column.width)
-    if solver == "sph":
-        # no outlet: the far-wall reflection must reach no gauge before t_end. A wave from
-        # the box front x0 (at most sqrt(1.5 g h), the crest of A/h = 0.5) goes to the wall
-        # and back to gauge x_g in (D - x0) + (D - x_g) <= c t_end: the farthest gauge
-        # binds (the nearest, used until 2026-12-22, left the far gauge of a 1.2 s Case II
-        # run 18 cm from the wall, where the crest read 0.335 h instead of 0.30 h).
-        c = math.sqrt(G * 1.5 * max(scene.water.depth, 1e-3))
-        x0 = scene.box.length if scene.box else 0.0
-        need = 0.5 * (c * scene.run.t_end + x0 + max(scene.gauges.x)) + 0.05
-        need = max(need, x_far + 0.05)
-    else:
-        need = x_far + outlet_buffer
-    return min(scene.flume.length, need)
-
-
-BOX_FACE_TOLERANCE = 1e-6  # of a cell: L / dx this close to a whole number is whole
-
-
-def wall_to_wall_cells(scene: Scene, dx: float, dz: float, nz: int) -> int:
-    """Cells across a domain that reaches the flume's end wall (dx then L / n). A dx that
-    divides L is kept as asked. Otherwise, since dx must change anyway, n is the
-    nearest to L / dx whose multigrid hierarchy ends at a coarse grid small enough for
-    the dense solve (rans/pressure.py: an odd count cannot coarsen in x; measured, the dam
-    break at 1.41 x the paper spacing took 85 cells, ended at an 85 x 12 level, factored
-    densely every step, and ran 3.7x slower per simulated second than the finer paper
-    grid), and, with a box, puts its front on a cell face; L / dx rounded if none within
-    1/8 of it does."""
-    from .rans.pressure import COARSEST_CELLS, coarsening_factors
-
-    length = scene.flume.length
-    q = length / dx
-    n0 = max(2, round(q))
-
-    def fits(n):
-        mx, mz = n, nz
-        for cx, cz in coarsening_factors(n, nz, length / n, dz):
-            mx, mz = mx // cx, mz // cz
-        face = scene.box is None or abs(scene.box.length * n / length - round(scene.box.length * n / length)) \
-            <= BOX_FACE_TOLERANCE
-        return mx * mz <= COARSEST_CELLS and face
-
-    if abs(q - n0) < 1e-9 * q or fits(n0):
-        return n0
-    near = sorted(range(max(2, math.floor(q * 7 / 8)), math.ceil(q * 9 / 8) + 1), key=lambda n: (abs(n - q), -n))
-    return next((n for n in near if fits(n)), n0)
-
-
-def box_on_faces(length: float, dx: float, field: str = "dx") -> None:
-    """The grid needs the box front on a cell face: L / dx a whole number of cells.
-    Measured (benchmarks/work_precision.py, Case II against the paper grid): with the
-    front inside a column (7.07 and 14.1 cells) the gauge error was 0.51 and 0.56 of the
-    crest, against 0.22 and 0.17 at 5 and 10 cells; the partly covered column in front
-    of the box is a stiff cut cell the box slides along."""
-    q = length / dx
-    if abs(q - round(q)) > BOX_FACE_TOLERANCE or round(q) < 1:
-        n = max(1, round(q))
-        raise SceneError(field, dx if field == "dx" else length,
-                         f"a grid spacing that puts the box front on a cell face: box length {length:g} m / dx "
-                         f"{dx:g} m = {q:.4g} cells must be whole (e.g. dx = {length / n:.6g} or "
-                         f"{length / (n + 1):.6g} m)")
 
 
 def _spacing(scene: Scene, resolution: str) -> dict:
@@ -324,56 +247,24 @@ def plan(
     buffer = switches.pop("outlet_buffer", OUTLET_BUFFER)
     if not buffer > 0:
         raise SceneError("outlet_buffer", buffer, "> 0 m beyond the last gauge")
-    length = _domain_length(scene, solver, buffer)
-    height = _domain_height(scene, scene.flume.height)
-
-    if solver == "sph":
-        dx = dz = 0.0
-        nx = nz = 0
-        dp = sp["dp"]
-        # whole lattice columns and rows: the far wall stands dp/2 beyond the last column
-        length = dp * max(1, math.floor(length / dp + 1e-9))
-        height = dp * math.ceil(height / dp - 1e-9)
-        h = H_OVER_DP * dp
-        c0 = 10.0 * u_max
-        stop_length = dp
-        dt_max = min(CFL_SPH * h / (c0 + u_max), 0.25 * math.sqrt(h / G))
-    else:
-        dx, dz = sp["dx"], sp["dz"]
-        nx = NX_MULTIPLE * math.ceil(length / dx / NX_MULTIPLE - 1e-9)
-        nz = NZ_MULTIPLE * math.ceil(height / dz / NZ_MULTIPLE - 1e-9)
-        if nx * dx > scene.flume.length + 1e-12:  # the domain reaches the flume's end wall
-            nx = wall_to_wall_cells(scene, dx, dz, nz)
-            dx = scene.flume.length / nx
-        length, height = nx * dx, nz * dz
-        if scene.box is not None:
-            box_on_faces(scene.box.length, dx)
-        dp = h = c0 = 0.0
-        stop_length = dz
-        dt_max = min(CFL_GRID * min(dx, dz) / u_max, 0.25 * min(dx, dz) ** 2 / NU_WATER)
-
-    dt_max *= dt_scale
+    how = planning(solver)
+    grid = how.discretise(scene, how.domain_length(scene, buffer), _domain_height(scene, scene.flume.height), sp, u_max)
+    dt_max = grid.pop("dt_max") * dt_scale
     output_dt = 1.0 / scene.run.output_rate
     steps_per_output = max(1, math.ceil(output_dt / dt_max - 1e-9))
     dt = output_dt / steps_per_output
     n_outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
     snaps = tuple(sorted({int(round(t / output_dt)) for t in scene.run.snapshot_times()}))
-    outlet = "radiation" if length < scene.flume.length - 1e-12 and solver != "sph" else "wall"  # SPH: a far wall
     fields = dict(
-        solver=solver, resolution=resolution, precision=precision, length=length, height=height,
-        dx=dx, dz=dz, nx=nx, nz=nz, dp=dp, h=h, c0=c0, dt=dt,
+        solver=solver, resolution=resolution, precision=precision, **grid, dt=dt,
         n_steps=n_outputs * steps_per_output, steps_per_output=steps_per_output,
         n_outputs=n_outputs, snapshot_outputs=snaps, chunk_outputs=10,
-        u_max=u_max, stop_length=stop_length, outlet=outlet, density_diffusion=0.0, dt_scale=float(dt_scale),
+        u_max=u_max, density_diffusion=0.0, dt_scale=float(dt_scale),
     )  # fmt: skip
     for key, value in switches.items():
         check_switch(key, value)
         fields[key] = value
-    if solver == "sph" and fields.get("bottom", "free-slip") != "free-slip":
-        raise SceneError("bottom", fields["bottom"], "free-slip for SPH (its walls are repellent lines, free slip)")
-    if solver != "rans" and "air" in fields:
-        raise SceneError("air", fields["air"], "not set for this solver: the grid alone has enclosed air to keep "
-                         "or vent (SPH has no air phase: its voids are empty)")
+    how.check_switches(fields)
     if not 0 <= fields["density_diffusion"] <= 1:
         raise SceneError("density_diffusion", fields["density_diffusion"], "[0, 1] (delta-SPH; 0.1 typical)")
     if not 1 <= fields["chunk_outputs"]:

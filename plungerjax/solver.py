@@ -1,6 +1,6 @@
-"""The registry of solvers: a name (`choices.SOLVERS`) to a solver built for (scene, plan).
-What a solver provides is `protocol.Solver`; the registry is the one place that knows which
-class is which name."""
+"""The registry of solvers: a name (`choices.SOLVERS`) to a solver built for (scene, plan),
+and to the way it discretises a scene (`planning`). What a solver provides is
+`protocol.Solver`; the registry is the one place that knows which class is which name."""
 
 from __future__ import annotations
 
@@ -24,4 +24,23 @@ def get_solver(name: str, scene, plan, trajectory=None, members=()):
         from .hydrostatic import HydrostaticSolver
 
         return HydrostaticSolver(scene, plan)
+    raise SceneError("solver", name, f"one of {', '.join(SOLVERS)}")
+
+
+def planning(name: str):
+    """How solver `name` discretises a scene (`plan.plan` calls it): a module or object with
+    domain_length(scene, outlet_buffer), discretise(scene, length, height, spacing, u_max),
+    check_switches(fields) and describe(plan) (rans/plan.py, sph/plan.py)."""
+    if name == "sph":
+        from .sph import plan as particles
+
+        return particles
+    if name == "rans":
+        from .rans import plan as grid
+
+        return grid
+    if name == "hydrostatic":
+        from .hydrostatic import Planning
+
+        return Planning
     raise SceneError("solver", name, f"one of {', '.join(SOLVERS)}")

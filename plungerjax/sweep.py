@@ -302,7 +302,7 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
         layouts = _take(sol.layouts, which)
     else:
         if solver == "rans" and "length" in values:  # each member's box front on a cell face
-            from .plan import box_on_faces
+            from .rans.plan import box_on_faces
 
             for i, length in enumerate(np.asarray(values["length"], float)):
                 try:

@@ -117,3 +117,18 @@ def test_benchmarks_time_the_solvers_own_code():
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("plungerjax"):
                 private += [f"{p.name}: {node.module}.{a.name}" for a in node.names if a.name.startswith("_")]
     assert not private
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_each_solver_plans_its_own_discretisation(name):
+    """plan.py keeps the speed bound, the time step and the outputs, and branches on no
+    solver's name; each solver's domain, spacing, dt bounds and switch checks are its own
+    (rans/plan.py, sph/plan.py; the hydrostatic reference plans as the grid), reached
+    through the registry."""
+    from plungerjax.solver import planning
+
+    how = planning(name)
+    assert all(callable(getattr(how, f, None)) for f in ("domain_length", "discretise", "check_switches", "describe"))
+    tree = ast.parse((PACKAGE / "plan.py").read_text())
+    names = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and n.value in SOLVERS}
+    assert names <= {"rans"}, names  # "rans" only as plan()'s default solver

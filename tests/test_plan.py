@@ -4,8 +4,10 @@ import pytest
 
 import plungerjax as pj
 from plungerjax.errors import SceneError
-from plungerjax.plan import CFL_GRID, CFL_SPH, Plan, speed_bound
+from plungerjax.plan import Plan, speed_bound
+from plungerjax.rans.plan import CFL_GRID
 from plungerjax.scene import TABLE1, G
+from plungerjax.sph.plan import CFL_SPH
 
 
 def test_paper_preset_is_the_papers_grid():

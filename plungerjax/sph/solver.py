@@ -34,7 +34,7 @@ Order of one step (named scopes):
    omega dt < 2.
 
 Scheme constants (the paper gives none, docs/physics.md, "Time integration and constants"):
-h = 1.3 dp (plan.H_OVER_DP; the lattice sum of V W is 1.050 for the Johnson kernel there, whose cusp at r = 0 keeps it
+h = 1.3 dp (sph/plan.py H_OVER_DP; the lattice sum of V W is 1.050 for the Johnson kernel there, whose cusp at r = 0 keeps it
 above 1.01 below h = 2.2 dp at 3x the cost, and 1.0105 for Wendland C2; the sum enters
 no equation of motion, the density comes from continuity; at 1.4 dp still water
 settled worse: mean pressure 14% high, against 0.2% for the bottom load at 1.3 dp);
