@@ -315,6 +315,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     `Identifiability` and fit nothing."""
     from .io import Result
     from .plan import plan as make_plan
+    from .driver import guard_limits, within_guards
     from .simulate import checkpoint_interval, rollout
     from .solver import get_solver
 
@@ -371,10 +372,12 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     if checkpoint == "planned":
         checkpoint = checkpoint_interval(sol, base, plan)
 
-    def run(p):
+    limits = guard_limits(sol, base)
+
+    def run(p):  # (observations, whether the run kept within its guards)
         q = base.replace(**{n: p[n] for n in names if n != "offset"})
-        _, obs, _ = rollout(sol, q, plan, checkpoint=checkpoint)
-        return obs
+        _, obs, (finite, values) = rollout(sol, q, plan, checkpoint=checkpoint)
+        return obs, within_guards(finite, values, limits)
 
     def offset_of(p):
         return p.get("offset", jnp.zeros((), dtype))
@@ -385,13 +388,13 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         r = normalised_residuals(sim_time_j, obs, target, body, offset_of(p), gauge_sigma)
         return jnp.sum(r * r) / n_res  # chi^2 per residual
 
-    def loss_u(u):
+    def loss_u(u):  # NaN where a guard tripped: the fit stops there, a line search steps back
         p = physical(u)
-        obs = run(p)
-        return loss_of(obs, p), obs
+        obs, ok = run(p)
+        return jnp.where(ok, loss_of(obs, p), jnp.nan), obs
 
     def chi(p):  # every residual over its noise
-        return normalised_residuals(sim_time_j, run(p), target, body, offset_of(p), gauge_sigma)
+        return normalised_residuals(sim_time_j, run(p)[0], target, body, offset_of(p), gauge_sigma)
 
     def widths_at(values):  # central differences' half-widths (gradient="central") or None (forward mode)
         return None if gradient == "reverse" else {n: smoothing * (values[n] if LOG_SCALED[n] else 0.01)
@@ -435,7 +438,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         p = {n: float(v) for n, v in physical(u).items()}
         g_phys = _physical_gradient(u, grad, names, bounds)
         if not np.isfinite(float(value)):
-            raise SceneError("loss", float(value), "finite (the run diverged at these parameters: "
+            raise SceneError("loss", float(value), "finite (the run diverged or tripped a guard at these parameters: "
                              + ", ".join(f"{n} = {v:g}" for n, v in p.items()) + ")")
         history["loss"].append(float(value))
         for n in names:
@@ -468,7 +471,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         u = trial
     fitted = {n: history[n][-1] for n in names}
     if obs is None:  # central differences ran beside the fitted values, not at them
-        obs = jax.jit(run)(physical(u))
+        obs = jax.jit(run)(physical(u))[0]
     result = Result.from_observations(obs, scene, plan, solver)  # the run at `fitted`
     stderr, noise = None, None
     if body is not None:  # every record's noise is known: chi's errors
@@ -476,7 +479,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         noise = gauge_sigma
     elif uncertainty is not False:
         def scaled_residuals(p):
-            return weighted_residuals(sim_time_j, run(p).eta, target, offset_of(p))
+            return weighted_residuals(sim_time_j, run(p)[0].eta, target, offset_of(p))
 
         stderr, noise = standard_errors(scaled_residuals, physical(u), target, gauge_sigma, widths_at(fitted))
     wall = _time.perf_counter() - t0

@@ -94,6 +94,15 @@ def start(solver, params):
     return jax.jit(start)(params)
 
 
+def within_guards(finite, values, limits):
+    """Traced: whether every record is finite and within every guard's limit (a rollout's
+    guards: simulate under a trace, calibrate)."""
+    ok = jnp.all(finite)
+    for k, v in values.items():
+        ok = ok & jnp.all(v <= limits[k].limit)
+    return ok
+
+
 def check_guards(finite, values, limits, plan, offset: int = 0) -> None:
     """Raise SimulationDiverged at the first record that breaks a guard."""
     finite = np.asarray(finite)

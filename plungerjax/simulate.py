@@ -34,7 +34,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .driver import advance, check_guards, chunk_lengths, chunk_program, chunks, guard_limits, record, start
+from .driver import (advance, check_guards, chunk_lengths, chunk_program, chunks, guard_limits, record, start,
+                     within_guards)
 from .progress import LOG, ProgressBar
 
 SAVED_STATES_BUDGET = 2**30  # [bytes] one saved state per output up to this, else nested segments
@@ -234,9 +235,7 @@ def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=No
     if _is_traced(params):
         state, obs, (finite, values) = rollout(sol, params, plan, checkpoint=checkpoint)
         limits = guard_limits(sol, params)
-        ok = jnp.all(finite)
-        for k, v in values.items():
-            ok = ok & jnp.all(v <= limits[k].limit)
+        ok = within_guards(finite, values, limits)
         obs = eqx.error_if(obs, ~ok, f"{solver} run diverged (NaN/Inf or a guard: {', '.join(limits)}); "
                            "rerun outside jit/grad/vmap for the step and the cause")
         snapshots, ckpt = {}, None

@@ -284,3 +284,17 @@ def test_records_that_cannot_pin_a_parameter_are_refused_before_fitting():
     gauges = Records(time=t, eta=np.zeros((t.size, 2)), x=scene.gauges.x, source="g")
     with pytest.raises(SceneError, match="noise.*weighs them"):
         calibrate(scene, "hydrostatic", gauges, "mu", plan=plan, body_records=body, body_noise=1e-3, progress=False)
+
+
+def test_a_fit_stops_where_the_run_trips_a_guard():
+    """A run past its guards is not fitted: at three times the planned step the twin's CFL
+    reaches ~0.6 (limit 0.5) while every value stays finite, which the misfit alone never
+    saw; the loss is NaN there, so the fit stops with the parameters (a line search
+    steps back from such a trial instead). Central differences: forward runs only, cheap."""
+    jax.config.update("jax_enable_x64", True)
+    scene = _twin_scene(0.03, 0.25, 0.2)
+    plan = pj.plan(scene, "rans", dt_scale=3.0)
+    t = np.arange(0, 0.2001, 0.01)
+    with pytest.raises(SceneError, match="tripped a guard at these parameters: friction = 0.2"):
+        calibrate(scene, "rans", _records(t, np.zeros((t.size, 1)), x=(0.25,)), "mu", start={"mu": 0.2},
+                  plan=plan, max_iter=1, progress=False, gradient="central")
