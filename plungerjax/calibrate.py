@@ -313,9 +313,9 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     max_standard_error[name] (default: half its start value; offset 0.01 s) is refused with
     a SceneError naming it and the number, unless `force`. dry_run: return that
     `Identifiability` and fit nothing."""
+    from .driver import guard_limits, within_guards
     from .io import Result
     from .plan import plan as make_plan
-    from .driver import guard_limits, within_guards
     from .simulate import checkpoint_interval, rollout
     from .solver import get_solver
 

@@ -34,8 +34,17 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .driver import (advance, check_guards, chunk_lengths, chunk_program, chunks, guard_limits, record, start,
-                     within_guards)
+from .driver import (
+    advance,
+    check_guards,
+    chunk_lengths,
+    chunk_program,
+    chunks,
+    guard_limits,
+    record,
+    start,
+    within_guards,
+)
 from .progress import LOG, ProgressBar
 
 SAVED_STATES_BUDGET = 2**30  # [bytes] one saved state per output up to this, else nested segments
@@ -221,9 +230,9 @@ def simulate(scene, solver: str = "rans", params=None, plan=None, *, progress=No
     from; it is removed when the run completes.
     """
     from .io import Result, write_result
-    from .xdmf import write_xdmf
     from .plan import plan as make_plan
     from .solver import get_solver
+    from .xdmf import write_xdmf
 
     if plan is None:
         plan = make_plan(scene, solver)
