@@ -32,6 +32,7 @@ preset, float32) beside them, and our grid's wave along interFoam's fall (prescr
 
     python benchmarks/interfoam_fall.py [--cases I,II,III] [--factors 4,2] [--t-end 1.0] [--quick]
         -> results/interfoam_plunger.json ("falls"), interfoam_fall-<case>.png
+    python benchmarks/interfoam_fall.py --cases III --handoff 0.1   # our grid released after the entry
 """
 
 from __future__ import annotations
@@ -431,10 +432,23 @@ def main() -> None:
     ap.add_argument("--prescribed-check", action="store_true",
                     help="interFoam driven along its own recorded Case II fall with interfoam_plunger.py's settings "
                          "(one outer corrector): how much the prescribed runs' settings move the wave")
+    ap.add_argument("--handoff", type=float, metavar="T",
+                    help="our grid along interFoam's recorded fall (finest spacing) to T, then released: does our box "
+                         "gain on interFoam's in the water after the entry? (no OpenFOAM run)")
     ap.add_argument("--entry", action="store_true",
                     help="only what brakes interFoam's box before it touches the water: Case II to 0.1 s at each "
                          "--factors, air of 1 and 0.1 kg/m^3 (the pressure and water fraction under the box)")
     a = ap.parse_args()
+    if a.handoff is not None:  # our grid alone, along interFoam's recorded fall: no OpenFOAM needed
+        out = earlier(NAME)
+        for case in a.cases.split(","):
+            scene = pj.from_name(CASES.get(case, case))
+            falls = out["falls"][scene.name]["interfoam"]
+            finest = min(falls, key=lambda k: float(k[1:]))
+            out["falls"][scene.name][f"handoff_after_interfoam_{finest}"] = handoff(case, falls[finest], a.handoff,
+                                                                                   a.resolution)
+            write(NAME, out)
+        return
     env = openfoam_env()
     if env is None:
         print("interFoam is not installed (Debian: apt-get install openfoam): nothing measured, nothing written")
@@ -505,6 +519,40 @@ def prescribed_along_own_fall(env, scene, fall: dict, factor: float, t_end: floa
         entry, _ = foam_one(env, scene, "II", "interFoam's own fall", csv, factor, t_end, "laminar", paper_plan, None)
     return {"H_over_h_prescribed": entry["H_over_h"], "H_over_h_dynamic": fall["H_over_h"],
             "outer_correctors": {"prescribed": 1, "dynamic": OUTER_CORRECTORS}, "wall_s": entry["wall_s"]}
+
+
+# -- where our grid's box gains on interFoam's: a hand-off after the entry -----------------
+def handoff(case: str, fall: dict, t_handoff: float, resolution: str = "paper", t_end: float = 0.32) -> dict:
+    """Our grid (friction none, float32) with the box prescribed along interFoam's recorded
+    fall to t_handoff, then released (dynamic) from that state: its fall after t_handoff
+    beside interFoam's. What our box gains after the hand-off is made in the water, not
+    inherited from the entry (where interFoam's box is braked before it touches the water)."""
+    import jax
+
+    from plungerjax.simulate import rollout
+    from plungerjax.solver import get_solver
+    from plungerjax.trajectory import Trajectory
+
+    tf, zf, wf = (np.asarray(fall["box"][k], float) for k in ("time", "z", "w"))
+    scene = pj.from_name(CASES.get(case, case))
+    before = pj.plan(scene, "rans", resolution=resolution, t_end=t_handoff, friction_model="none",
+                     box_motion="prescribed")
+    after = pj.plan(scene, "rans", resolution=resolution, t_end=t_end - t_handoff, friction_model="none")
+    if before.dt != after.dt:
+        raise RuntimeError(f"the two plans' steps differ ({before.dt} against {after.dt}): no hand-off")
+    params = scene.params().astype(before.dtype)
+    led = get_solver("rans", scene, before, trajectory=Trajectory.from_arrays(tf, zf, "interFoam's fall"))
+    state, obs, _ = jax.jit(lambda q: rollout(led, q, before, checkpoint=False))(params)
+    free = get_solver("rans", scene, after)
+    _, obs2, (finite, _) = jax.jit(lambda q, s: rollout(free, q, after, state=s, checkpoint=False))(params, state)
+    t2 = t_handoff + np.arange(after.n_outputs + 1) * after.output_dt
+    z2, w2 = np.asarray(obs2.z, float), np.asarray(obs2.w, float)
+    rows = {f"{x:g}": {"ours_mm": float(np.interp(x, t2, z2) * 1e3), "interfoam_mm": float(np.interp(x, tf, zf) * 1e3),
+                       "ours_w": float(np.interp(x, t2, w2)), "interfoam_w": float(np.interp(x, tf, wf))}
+            for x in BOX_TIMES if x >= t_handoff - 1e-9}
+    return {"t_handoff_s": t_handoff, "resolution": resolution, "finite": bool(np.all(np.asarray(finite))),
+            "z_at_handoff_mm": float(np.asarray(obs.z)[-1] * 1e3), "w_at_handoff": float(np.asarray(obs.w)[-1]),
+            "box": rows}
 
 
 # -- what slows interFoam's box before it touches the water -------------------------------
