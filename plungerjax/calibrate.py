@@ -372,12 +372,12 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
     if checkpoint == "planned":
         checkpoint = checkpoint_interval(sol, base, plan)
 
-    limits = guard_limits(sol, base)
+    guards = guard_limits(sol, base)
 
     def run(p):  # (observations, whether the run kept within its guards)
         q = base.replace(**{n: p[n] for n in names if n != "offset"})
         _, obs, (finite, values) = rollout(sol, q, plan, checkpoint=checkpoint)
-        return obs, within_guards(finite, values, limits)
+        return obs, within_guards(finite, values, guards)
 
     def offset_of(p):
         return p.get("offset", jnp.zeros((), dtype))
