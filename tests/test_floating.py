@@ -89,33 +89,62 @@ def test_issue33_boxes_at_rest_at_their_drafts_stay_there_for_10_s():
         assert drift < 2e-4
 
 
-def test_issue33_small_heave_has_the_squeeze_flow_period_and_decays():
-    """A 600 kg/m^3 box released at rest 5 mm above its draft (h = 0.12 m, coarse,
-    float64, radiation outlet 0.8 m from the wall, 1.5 s): the first full cycle
-    (up-crossing to up-crossing of Z_A) lasts the period of heave.squeeze_added_mass
-    (M_a = rho L^3 / (3 (h - d)): T = 0.682 s) within 10%, the first three half-cycle
-    amplitudes shrink, the mean of the last 0.5 s is within 2% of the draft of Z_A, and
-    the water volume (outflow included) is kept to 1e-5. Measured: 0.659 s (-3.4%),
-    amplitudes 1.97, 0.25, 0.18 mm after the 5 mm release, volume 5.5e-11."""
-    from plungerjax.heave import heave_period, squeeze_added_mass
+PAPER_GRID_HEAVE_PERIOD = 0.772  # [s] test_issue33_the_heave_period_is_converged (slow) measures it
 
+
+def small_heave(resolution):
+    """A 600 kg/m^3 box released at rest 5 mm above its draft (h = 0.12 m, float64, radiation
+    outlet 0.8 m from the wall, 1.5 s): (Z_A, the heave's cycles, t, z, the volume change)."""
     d, depth = 600.0, 0.12
     z_a = archimedes_bottom(d, depth)
-    scene = floating_scene(d, z_a - depth + 0.005, depth, gauge=0.2, flume_height=0.25, t_end=1.5)
+    scene = floating_scene(d, z_a - depth + 0.005, depth, gauge=0.2, flume_height=0.25, t_end=1.5,
+                           resolution=resolution)
     solver, plan, params = grid(scene)
     _, obs, _ = run(solver, params, plan, progress=False)
     t, z = np.arange(obs.z.size) * plan.output_dt, np.asarray(obs.z)
-    cycles = heave_cycles(t, z, z_a)
-    expected = heave_period(d, squeeze_added_mass(d, depth))
-    amplitudes = cycles["amplitudes"][:3]
     vol = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics["outflow_volume"])
+    return z_a, heave_cycles(t, z, z_a), t, z, vol[-1] / vol[0] - 1, solver, params
+
+
+def test_issue33_small_heave_decays_about_the_draft_at_the_converged_period():
+    """The small heave (`small_heave`, coarse): the first full cycle (up-crossing to
+    up-crossing of Z_A) lasts the paper grid's period within 2% (converged: the slow test
+    below) and longer than the period with the grid's own pressure-impulse added mass (the
+    free surface held at p = 0, the infinite-frequency limit, at the release height: 0.639 s;
+    the added mass grows as the frequency falls), the first three half-cycle amplitudes shrink, the
+    mean of the last 0.5 s is within 2% of the draft of Z_A, and the water volume (outflow
+    included) is kept to 1e-5. Measured 2026-12-24: 0.782 s (paper grid 0.772), amplitudes
+    1.96, 0.79, 0.36 mm. The squeeze-flow estimate of heave.py (M_a = rho L^3 / (3 (h - d)),
+    0.682 s) leaves out the flow outside the gap (its gap is 0.6 L, not thin) and is 12%
+    short; the coarse grid gave 0.659 s while the water force dipped at every row crossing
+    (test_rans_box.py), its paper grid 0.780."""
+    from plungerjax.heave import heave_period
+
+    d, depth = 600.0, 0.12
+    z_a, cycles, t, z, dvol, solver, params = small_heave("coarse")
+    infinite_frequency = heave_period(d, float(solver.added_mass(solver.init(params), params)))
+    amplitudes = cycles["amplitudes"][:3]
     tail = z[t >= t[-1] - 0.5]
-    print(f"\nperiods {np.round(cycles['periods'], 3)} s (squeeze-flow {expected:.3f} s), half-cycle amplitudes "
-          f"{np.round(amplitudes * 1e3, 3)} mm, tail {(tail.mean() - z_a) * 1e3:+.3f} mm, volume {vol[-1] / vol[0] - 1:.1e}")
-    assert abs(cycles["periods"][0] / expected - 1) < 0.10
+    print(f"\nperiods {np.round(cycles['periods'], 3)} s (paper grid {PAPER_GRID_HEAVE_PERIOD} s, p = 0 added mass "
+          f"{infinite_frequency:.3f} s), half-cycle amplitudes {np.round(amplitudes * 1e3, 3)} mm, "
+          f"tail {(tail.mean() - z_a) * 1e3:+.3f} mm, volume {dvol:.1e}")
+    assert abs(cycles["periods"][0] / PAPER_GRID_HEAVE_PERIOD - 1) < 0.02
+    assert cycles["periods"][0] > infinite_frequency
     assert np.all(np.diff(amplitudes) < 0) and amplitudes[0] < 0.005
     assert abs(tail.mean() - z_a) < 0.02 * (depth - z_a)
-    assert abs(vol[-1] / vol[0] - 1) < 1e-5
+    assert abs(dvol) < 1e-5
+
+
+@pytest.mark.slow  # the paper grid, ~70 s
+def test_issue33_the_heave_period_is_converged():
+    """The small heave's first period at the paper grid (5 x 2.5 mm) is
+    PAPER_GRID_HEAVE_PERIOD (to 0.5%: the value the CI test above holds the coarse grid to)
+    and within 2% of the coarse grid's (10 x 5 mm). Measured 2026-12-24: 0.772 and 0.782 s."""
+    _, paper, *_ = small_heave("paper")
+    _, coarse, *_ = small_heave("coarse")
+    print(f"\nfirst period: paper grid {paper['periods'][0]:.4f} s, coarse {coarse['periods'][0]:.4f} s")
+    assert abs(paper["periods"][0] / PAPER_GRID_HEAVE_PERIOD - 1) < 0.005
+    assert abs(coarse["periods"][0] / paper["periods"][0] - 1) < 0.02
 
 
 def _settled_draft(solver, density, t_end=10.0, tail=2.0):

@@ -116,15 +116,17 @@ def test_a_floating_box_settles_at_the_archimedes_draft(density):
 
 
 
-# both windows slow (CI budget, 19.4 min measured with the 0.2 s one): CI fits mu through the
-# same reverse mode in tests/test_calibrate.py's grid twin
-@pytest.mark.parametrize("t_end", [pytest.param(0.2, marks=pytest.mark.slow), pytest.param(0.45, marks=pytest.mark.slow)])
+# CI checks the grid's reverse mode here over 0.1 s (the box slides along the wall from its
+# release); the longer windows are slow (CI budget; the grid twin of test_calibrate.py and the
+# walkthrough notebook fit mu through the same reverse mode in the slow suite)
+@pytest.mark.parametrize("t_end", [0.1, pytest.param(0.2, marks=pytest.mark.slow),
+                                   pytest.param(0.45, marks=pytest.mark.slow)])
 def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
     """d(misfit)/d(mu) through the grid solver with the box (Case I, coarse, float64,
     laminar, Coulomb friction so that the front face presses the wall from the start):
     reverse mode (checkpointed rollout) against central differences within 1%, and
-    nonzero; over the fall (0.2 s, in CI) and over a window that includes the bottom
-    stop (0.45 s, slow: 135 s). Measured 2026-12-16: -0.0412533 against -0.0412531 (0.2 s),
+    nonzero; over the release (0.1 s, CI), the fall (0.2 s) and a window that includes the
+    bottom stop (0.45 s: 135 s). Measured 2026-12-16: -0.0412533 against -0.0412531 (0.2 s),
     -8.55488 against -8.55488 (0.45 s).
 
     Not claimed here: d/d(start). The misfit is not smooth in the drop height at the
@@ -162,6 +164,33 @@ def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
     print(f"\nd misfit / d mu: reverse mode {ad:.6g}, central difference {fd:.6g}")
     assert abs(ad) > 0.1 * float(misfit(p0.friction))  # nonzero: a real sensitivity
     assert abs(ad / fd - 1) < 0.01
+
+
+def test_a_box_crossing_a_grid_row_feels_no_dip_in_the_water_force():
+    """A box driven down at 0.37 m/s through still water (Case I's box, 3 cm under the
+    surface; coarse, float64, 0.1 s): the force at a step whose bottom crosses a grid face
+    lies between its neighbours' (to 1%), as a smooth motion's must. Before the swept-face
+    apertures (BoxGrid.faces_over_step) the projection slowed the water in the face to the
+    sliver's share of the box's speed within the step, and the force dipped by 20-40 N/m
+    (a quarter to a third) at every crossing: measured 59.8 between 81.1 and 87.4."""
+    import dataclasses
+
+    from plungerjax.trajectory import Trajectory
+
+    scene = pj.from_name("L10H10M3")
+    dt = pj.plan(scene, "rans", resolution="coarse", t_end=0.1).dt
+    scene = scene.replace(run=dataclasses.replace(scene.run, t_end=0.1, resolution="coarse", output_rate=1 / dt))
+    plan = pj.plan(scene, "rans", precision="float64", box_motion="prescribed", friction_model="none")
+    z0, t = scene.box_bottom0(), np.array([0.0, 1.0])
+    solver = get_solver("rans", scene, plan, trajectory=Trajectory.from_arrays(t, z0 - 0.37 * t, "steady descent"))
+    _, obs, _ = run(solver, scene.params().astype(jnp.float64), plan, progress=False)
+    z, force = np.asarray(obs.z), np.asarray(obs.forces)[:, 0]
+    rows = np.floor(z / plan.dz + 1e-9)
+    crossing = [i for i in np.flatnonzero(np.diff(rows) != 0) + 1 if 2 <= i < len(z) - 1]
+    assert len(crossing) >= 5 and np.allclose(np.diff(z[1:]), -0.37 * plan.dt)
+    for i in crossing:
+        lo, hi = sorted((force[i - 1], force[i + 1]))
+        assert lo - 0.01 * abs(lo) <= force[i] <= hi + 0.01 * abs(hi), (i, force[i - 1:i + 2])
 
 
 def test_sliver_merging_is_conservative_continuous_and_fills_the_sliver():

@@ -93,6 +93,28 @@ class BoxGrid:
         Az = 1.0 - self.a[:, None] * inside.astype(b.dtype)[None, :]
         return Ax, Az
 
+    def faces_over_step(self, Z, Z_end):
+        """(Ax, Az) for the step's pressure solve as the box moves from Z to Z_end: the start's
+        faces, except that a z-face the box's leading face sweeps over (open at the start,
+        inside the box at the end: the face under a falling bottom, over a rising top) is
+        open for the fraction of the step before the box reaches it,
+        1 - a_i |[Z, Z_end] ∩ [z_f - H, z_f]| / |Z_end - Z|.
+
+        Through that face the water leaves the sliver of the cell the box is leaving, at the
+        box's speed for that part of the step (the sliver's whole volume). Held open over
+        the whole step, continuity would make the projection slow the water in the face to
+        that fraction of the box's speed within one step: a spurious pressure drop in the
+        sliver, of order rho dz W (1 - fraction) / dt, that the force reads at every row
+        crossing (docs/physics.md, "The box: cut cells"). A face inside the box at the start
+        (one the box leaves) stays closed: the cell behind it has no pressure unknown."""
+        Ax, Az = self.open_faces(Z)
+        e = 1e-4 * self.dz
+        lo, hi = jnp.minimum(Z, Z_end), jnp.maximum(Z, Z_end)
+        span = jnp.where(hi - lo > e, hi - lo, 1.0)
+        swept = jnp.clip(jnp.minimum(hi, self.z_faces) - jnp.maximum(lo, self.z_faces - self.H), 0.0, None) / span
+        inside = jnp.where(hi - lo > e, snap(swept), 0.0)
+        return Ax, jnp.minimum(Az, 1.0 - self.a[:, None] * inside[None, :])
+
     def volume_rate(self, Z, Z_end):
         """dV/dZ (nx, nz): open-fraction change per metre the box rises, as the secant
         from Z to the (predicted) Z_end, so that a step that crosses a face puts the
