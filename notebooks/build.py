@@ -258,7 +258,7 @@ print(f"fitted mu = {fit.values['friction']:.4f} (truth 0.66, start 0.2) in {fit
 write_calibration(fit, results_dir / "twin-calibration.h5")
 plot_history(fit, figures_dir / "twin-calibration.png", truth={"friction": 0.66})
 display(Image(filename=figures_dir / "twin-calibration.png"))
-# the twin's claims (CI runs this cell: tests/test_notebook_walkthrough.py)
+# the twin's claims (the slow suite runs this cell: tests/test_notebook_walkthrough.py)
 assert fit.loss <= 0.1 * fit.history["loss"][0], "the misfit did not fall by an order of magnitude"
 assert abs(fit.values["friction"] - 0.66) <= 0.2 * abs(0.2 - 0.66), "mu did not move most of the way to 0.66"'''
 

@@ -154,7 +154,7 @@ def _twin(solver, scene, param, truth, start, tmp_path=None, **kw):
     return fit
 
 
-@pytest.mark.slow  # CI runs this twin through notebooks/calibration_and_sweep.ipynb (test_notebook_walkthrough.py)
+@pytest.mark.slow  # CI checks the grid's reverse mode in mu against central differences (test_rans_box.py)
 def test_grid_twin_recovers_friction(tmp_path):
     """Grid, box starting 3 cm under the SWL (friction acts from the release), gauge at
     0.25 m, 0.2 s: records with mu = 0.66, start at 0.2."""
