@@ -154,9 +154,12 @@ def earlier(name: str) -> dict:
 
 
 def write(name: str, data: dict) -> Path:
-    """Write benchmarks/results/<name>.json atomically (with the machine's description)."""
+    """Write benchmarks/results/<name>.json atomically (with the machine's description). The
+    machine block is this write's, also where `data` is a partial rerun's `earlier` (whose
+    own block would otherwise have been kept, with its date and commit)."""
     path = RESULTS / f"{name}.json"
-    data = {"benchmark": name, "machine": machine(), **data}
+    data = {"benchmark": name, "machine": machine(),
+            **{k: v for k, v in data.items() if k not in ("benchmark", "machine")}}
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(data, indent=1, default=float) + "\n")
     print(f"wrote {path}")
