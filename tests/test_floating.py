@@ -117,7 +117,10 @@ def test_issue33_small_heave_decays_about_the_draft_at_the_converged_period():
     1.96, 0.79, 0.36 mm. The squeeze-flow estimate of heave.py (M_a = rho L^3 / (3 (h - d)),
     0.682 s) leaves out the flow outside the gap (its gap is 0.6 L, not thin) and is 12%
     short; the coarse grid gave 0.659 s while the water force dipped at every row crossing
-    (test_rans_box.py), its paper grid 0.780."""
+    (test_rans_box.py), its paper grid 0.780. Z_A is a coarse face and the box rises off it
+    every cycle: the step after, the fresh cell under the bottom still reads a one-step dip
+    (open, #33) whose size depends on where in the step the crossing falls; judging the swept
+    faces at Z + dt W instead of the free-fall prediction moved it and gave 0.595 s."""
     from plungerjax.heave import heave_period
 
     d, depth = 600.0, 0.12
