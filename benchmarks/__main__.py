@@ -58,6 +58,10 @@ SUITE = {
     # interFoam's own falling box (#40); quick: Case II at 4x the paper spacing to 0.5 s, our grid coarse, no SPH
     # (~6 min here); full: Cases I-III at 4x and 2x (Case II at 2x: ~25 min serial)
     "interfoam_fall": ("interfoam_fall.py", ["--factors", "4,2"], ["--quick"]),  # says so and skips without interFoam
+    # #40 item 3: the water's force on interFoam's own Case III box and on our grid's along that fall; full: x4,
+    # ours paper, to 0.32 s (~2.5 min here); quick: ours coarse to 0.2 s
+    "interfoam_forces": ("interfoam_forces.py", [], ["--resolution", "coarse", "--t-end", "0.2",
+                                                     "--output-rate", "1000"]),  # says so and skips without interFoam
     "friction_models": ("friction_models.py", [], ["--quick"]),  # quick: coarse, Case III, 0.5 s (~5 min)
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
     "enclosed_air": ("enclosed_air.py", [], ["--cases", "II", "--resolution", "coarse", "--t-end", "0.5"]),
