@@ -38,10 +38,12 @@ jax.config.update("jax_enable_x64", True)
 # first) started the notebooks, 4 tests and ~6 min on one worker, last: the other worker
 # sat idle for ~2 min at the end. Seconds per file on one of two workers, measured
 # 2026-12-17 (`pytest --durations=0`); a file not listed follows these, in collection order.
+# test_rans_box.py raised 2026-12-24: it holds CI's longest test (the grid's reverse-mode FD
+# check in mu, 64 s of a 344 s pytest run), and the notebook walkthrough left CI.
 FILE_SECONDS = {
     "test_sph.py": 345, "test_sweep.py": 206, "test_rans.py": 150,
     "test_calibrate.py": 125, "test_notebooks.py": 108, "test_cli.py": 90, "test_pressure.py": 87,
-    "test_rans_box.py": 71, "test_turbulence.py": 60, "test_simulate.py": 46, "test_stability.py": 42,
+    "test_rans_box.py": 360, "test_turbulence.py": 60, "test_simulate.py": 46, "test_stability.py": 42,
     "test_body.py": 24, "test_waves.py": 20, "test_readme.py": 85, "test_floating.py": 155,
 }
 
