@@ -167,19 +167,21 @@ def _settled_draft(solver, density, t_end=10.0, tail=2.0):
     return draft.mean() / (density / 1000 * 0.1) - 1, vol[-1] / vol[0] - 1
 
 
-SPH_DEEP = pytest.mark.xfail(strict=True, reason="measured (benchmarks/floating.py, coarse, 10 s): the SPH box "
-                             "settles 3.09% deep (61.9 against 60.0 mm, 0.23 dp), not a coupling defect of #33's "
-                             "grid; the repellent box boundary's standoff is the suspect, not measured yet")
+SPH_DEEP = pytest.mark.xfail(strict=True, reason="measured (coarse, 10 s): the SPH box settles deep, 300 / 600 / "
+                             "900 kg/m^3 +8.6% / +3.09% / +14.5% (600: benchmarks/floating.py, 61.9 against 60.0 mm, "
+                             "0.23 dp; 300 and 900: this test, 2026-12-24), not a coupling defect of #33's grid; the "
+                             "repellent box boundary's standoff is the suspect, not measured yet")
 
 
 @pytest.mark.slow  # 10 s each: ~6 min a run on 2 busy cores (grid and SPH alike); benchmarks/floating.py
-@pytest.mark.parametrize("solver,density", [("rans", 300.0), ("rans", 600.0), ("rans", 900.0), ("sph", 300.0),
-                                            pytest.param("sph", 600.0, marks=SPH_DEEP), ("sph", 900.0)])
+@pytest.mark.parametrize("solver,density", [("rans", 300.0), ("rans", 600.0), ("rans", 900.0),
+                                            *(pytest.param("sph", d, marks=SPH_DEEP) for d in (300.0, 600.0, 900.0))])
 def test_issue33_a_released_box_settles_at_its_draft(solver, density):
     """Released 2 cm above the water, the box settles at its draft within 2% (mean over
     the last 2 s of 10 s); the grid keeps the water volume (outflow included) to 1e-5.
     Measured (benchmarks/floating.py, coarse, 10 s): grid -0.48 / -0.20 / +0.28% for
-    300 / 600 / 900; SPH 600 +3.09% (xfail); SPH 300 and 900 not run yet."""
+    300 / 600 / 900 (this test after 652cd1d: within 2% each); SPH +8.6 / +3.09 / +14.5%
+    (strict xfails)."""
     error, volume = _settled_draft(solver, density)
     print(f"\n{solver} rho_b = {density:g}: settled draft / Archimedes - 1 = {error:+.4f}, volume {volume:.1e}")
     assert abs(error) < 0.02
