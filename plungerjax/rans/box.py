@@ -108,32 +108,12 @@ class BoxGrid:
         crossing (docs/physics.md, "The box: cut cells"). A face inside the box at the start
         (one the box leaves) stays closed: the cell behind it has no pressure unknown."""
         Ax, Az = self.open_faces(Z)
-        return Ax, jnp.minimum(Az, self._open_over_step(Z, Z_end, Az))
-
-    def faces_for_flux(self, Z, Z_end):
-        """(Ax, Az) through which the step's velocities carry water (the VOF): those of
-        `faces_over_step`, and the face a rising bottom leaves open for the part of the step
-        after it left (1 - a_i |[Z, Z_end] ∩ [z_f - H, z_f]| / |Z_end - Z|): through it the
-        water follows the bottom into the cell that opens above the face, whose volume
-        change the projections put into the open cell below it (`below_closed`: the opening
-        cell has no pressure unknown in this step). Closed, the opening cell stayed empty,
-        `vof.merge_slivers` filled it from below without the velocity that brings the water
-        there, and the next step's projection made up the flow with a pressure drop under the
-        bottom: a one-step dip in the force after every rising crossing."""
-        Ax, Az = self.open_faces(Z)
-        swept_or_left = self._open_over_step(Z, Z_end, Az)
-        bottom_side = (self.z_faces < jnp.minimum(Z, Z_end) + 0.5 * self.H)[None, :]
-        return Ax, jnp.where(bottom_side, swept_or_left, jnp.minimum(Az, swept_or_left))
-
-    def _open_over_step(self, Z, Z_end, Az_start):
-        """Each z-face's open fraction averaged over a linear motion Z -> Z_end (the start's
-        where the box barely moves)."""
         e = 1e-4 * self.dz
         lo, hi = jnp.minimum(Z, Z_end), jnp.maximum(Z, Z_end)
         span = jnp.where(hi - lo > e, hi - lo, 1.0)
         swept = jnp.clip(jnp.minimum(hi, self.z_faces) - jnp.maximum(lo, self.z_faces - self.H), 0.0, None) / span
-        average = 1.0 - self.a[:, None] * snap(swept)[None, :]
-        return jnp.where(hi - lo > e, average, Az_start)
+        inside = jnp.where(hi - lo > e, snap(swept), 0.0)
+        return Ax, jnp.minimum(Az, 1.0 - self.a[:, None] * inside[None, :])
 
     def volume_rate(self, Z, Z_end):
         """dV/dZ (nx, nz): open-fraction change per metre the box rises, as the secant
@@ -192,15 +172,9 @@ class BoxGrid:
         step's start (V = 0: the bottom sits on its lower face and rises) moved to the
         open row below it, whose pressure the face then feels (the closed row holds no
         unknown: p = 0 there, and a box rising off a face felt no water under it)."""
-        return self.below_closed(rate, rate, V)
-
-    @staticmethod
-    def below_closed(x, rate, V):
-        """x (nx, nz) with its values in bottom rows (rate = dV/dZ > 0) closed at the step's
-        start (V = 0) moved to the open row below: the row the bottom rises out of takes the
-        opening cell's share (its force reading, its volume source)."""
-        moved = jnp.where((rate > 0) & (V <= V_MIN), x, 0.0)
-        return x - moved + jnp.pad(moved[:, 1:], ((0, 0), (0, 1)))
+        closed = (rate > 0) & (V <= V_MIN)
+        moved = jnp.where(closed, rate, 0.0)
+        return rate - moved + jnp.pad(moved[:, 1:], ((0, 0), (0, 1)))
 
     def hydrostatic_offset(self, Z, rate, gradient):
         r"""The vertical force [N/m] of the hydrostatic pressure between the cell centres
