@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import plungerjax as pj
-from plungerjax.scene import G
+from plungerjax.scene import RHO_WATER, G
 from plungerjax.simulate import run
 from plungerjax.solver import get_solver
 
@@ -166,31 +166,58 @@ def test_gauge_misfit_gradient_in_friction_matches_finite_differences(t_end):
     assert abs(ad / fd - 1) < 0.01
 
 
-def test_a_box_crossing_a_grid_row_feels_no_dip_in_the_water_force():
-    """A box driven down at 0.37 m/s through still water (Case I's box, 3 cm under the
-    surface; coarse, float64, 0.1 s): the force at a step whose bottom crosses a grid face
-    lies between its neighbours' (to 1%), as a smooth motion's must. Before the swept-face
-    apertures (BoxGrid.faces_over_step) the projection slowed the water in the face to the
-    sliver's share of the box's speed within the step, and the force dipped by 20-40 N/m
-    (a quarter to a third) at every crossing: measured 59.8 between 81.1 and 87.4."""
+def steady_box_force(speed, t_end):
+    """Case I's box (3 cm under the surface) driven at a constant `speed` [m/s, up positive]
+    through still water from rest (coarse, float64, friction none, every step recorded):
+    (z, force, the crossing steps: those whose bottom ends in another row), plan."""
     import dataclasses
 
     from plungerjax.trajectory import Trajectory
 
     scene = pj.from_name("L10H10M3")
-    dt = pj.plan(scene, "rans", resolution="coarse", t_end=0.1).dt
-    scene = scene.replace(run=dataclasses.replace(scene.run, t_end=0.1, resolution="coarse", output_rate=1 / dt))
+    dt = pj.plan(scene, "rans", resolution="coarse", t_end=t_end).dt
+    scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end, resolution="coarse", output_rate=1 / dt))
     plan = pj.plan(scene, "rans", precision="float64", box_motion="prescribed", friction_model="none")
     z0, t = scene.box_bottom0(), np.array([0.0, 1.0])
-    solver = get_solver("rans", scene, plan, trajectory=Trajectory.from_arrays(t, z0 - 0.37 * t, "steady descent"))
+    solver = get_solver("rans", scene, plan, trajectory=Trajectory.from_arrays(t, z0 + speed * t, "steady"))
     _, obs, _ = run(solver, scene.params().astype(jnp.float64), plan, progress=False)
     z, force = np.asarray(obs.z), np.asarray(obs.forces)[:, 0]
+    assert np.allclose(np.diff(z[1:]), speed * plan.dt)
     rows = np.floor(z / plan.dz + 1e-9)
-    crossing = [i for i in np.flatnonzero(np.diff(rows) != 0) + 1 if 2 <= i < len(z) - 1]
-    assert len(crossing) >= 5 and np.allclose(np.diff(z[1:]), -0.37 * plan.dt)
+    crossing = [i for i in np.flatnonzero(np.diff(rows) != 0) + 1 if 3 <= i < len(z) - 2]
+    return z, force, crossing, plan
+
+
+def test_a_box_crossing_a_grid_row_feels_no_dip_in_the_water_force():
+    """Driven down at 0.37 m/s (`steady_box_force`, 0.1 s): the force at a step whose bottom
+    crosses a grid face lies between its neighbours' (to 1%), as a smooth motion's must.
+    Before the swept-face apertures (BoxGrid.faces_over_step) the projection slowed the
+    water in the face to the sliver's share of the box's speed within the step, and the
+    force dipped by 20-40 N/m (a quarter to a third) at every crossing: measured 59.8
+    between 81.1 and 87.4."""
+    _, force, crossing, _ = steady_box_force(-0.37, 0.1)
+    assert len(crossing) >= 5
     for i in crossing:
         lo, hi = sorted((force[i - 1], force[i + 1]))
         assert lo - 0.01 * abs(lo) <= force[i] <= hi + 0.01 * abs(hi), (i, force[i - 1:i + 2])
+
+
+@pytest.mark.xfail(strict=True, reason="open (#33): the cell a rising bottom opens has no pressure unknown in the "
+                   "crossing step and stays empty; merge_slivers fills it without the flow and the next steps make "
+                   "the flow up with an impulse: +1772 then -1149 N/m between 21.8 and 21.5 (2026-12-24). Moving its "
+                   "volume change to the cell below and opening the face to the VOF for the part of the step after "
+                   "the bottom left it (d6e7144) removed it (20.3 / 20.0 / 17.7 / 15.8) but the 900 kg/m^3 floating "
+                   "box then diverged at 8.66 s (reverted in 459d56e)")
+def test_a_box_rising_off_a_grid_row_feels_no_impulse():
+    """Driven up at 0.23 m/s (`steady_box_force`, 0.1 s): from one step to the next around
+    each crossing (the crossing step and the two after) the force changes by less than one
+    row's buoyancy, rho g L dz (4.9 N/m), as it does within a row."""
+    z, force, crossing, plan = steady_box_force(0.23, 0.1)
+    assert len(crossing) >= 3
+    row_buoyancy = RHO_WATER * G * 0.1 * plan.dz
+    for i in crossing:
+        jumps = np.abs(np.diff(force[i - 1:i + 3]))
+        assert np.all(jumps < row_buoyancy), (i, force[i - 1:i + 3])
 
 
 def test_sliver_merging_is_conservative_continuous_and_fills_the_sliver():
