@@ -93,11 +93,12 @@ class BoxGrid:
         Az = 1.0 - self.a[:, None] * inside.astype(b.dtype)[None, :]
         return Ax, Az
 
-    def faces_over_step(self, Z, Z_end):
-        """(Ax, Az) for the step's pressure solve as the box moves from Z to Z_end: the start's
-        faces, except that a z-face the box's leading face sweeps over (open at the start,
-        inside the box at the end: the face under a falling bottom, over a rising top) is
-        open for the fraction of the step before the box reaches it,
+    def faces_over_step(self, Az, Z, Z_end):
+        """Az (the start's z-face open fractions, `open_faces(Z)`) for the step's pressure
+        solves as the box moves from Z to Z_end: the start's faces, except that a z-face the
+        box's leading face sweeps over (open at the start, inside the box at the end: the face
+        under a falling bottom, over a rising top) is open for the fraction of the step before
+        the box reaches it,
         1 - a_i |[Z, Z_end] ∩ [z_f - H, z_f]| / |Z_end - Z|.
 
         Through that face the water leaves the sliver of the cell the box is leaving, at the
@@ -107,13 +108,12 @@ class BoxGrid:
         sliver, of order rho dz W (1 - fraction) / dt, that the force reads at every row
         crossing (docs/physics.md, "The box: cut cells"). A face inside the box at the start
         (one the box leaves) stays closed: the cell behind it has no pressure unknown."""
-        Ax, Az = self.open_faces(Z)
         e = 1e-4 * self.dz
         lo, hi = jnp.minimum(Z, Z_end), jnp.maximum(Z, Z_end)
         span = jnp.where(hi - lo > e, hi - lo, 1.0)
         swept = jnp.clip(jnp.minimum(hi, self.z_faces) - jnp.maximum(lo, self.z_faces - self.H), 0.0, None) / span
         inside = jnp.where(hi - lo > e, snap(swept), 0.0)
-        return Ax, jnp.minimum(Az, 1.0 - self.a[:, None] * inside[None, :])
+        return jnp.minimum(Az, 1.0 - self.a[:, None] * inside[None, :])
 
     def volume_rate(self, Z, Z_end):
         """dV/dZ (nx, nz): open-fraction change per metre the box rises, as the secant

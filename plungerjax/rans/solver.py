@@ -240,8 +240,8 @@ class RansSolver:
         if self.box is None:
             return start_geometry, self.pressure_cells(s.F, start_geometry)
         box, Z_end = self.box_at(params), self.predicted_bottom(s)
-        V = start_geometry[0]
-        geometry = self.closing_faces(s.F, V, box.open_volume(Z_end), *box.faces_over_step(s.body.z, Z_end))
+        V, Ax0, Az0 = start_geometry
+        geometry = self.closing_faces(s.F, V, box.open_volume(Z_end), Ax0, box.faces_over_step(Az0, s.body.z, Z_end))
         return geometry, self.pressure_cells(s.F, geometry)
 
     def predicted_bottom(self, s: RansState):
@@ -256,13 +256,13 @@ class RansSolver:
         start_geometry: (V, Ax, Az) of the box at the start of the step; predicted: the
         geometry and pressure cells of `predicted_cells`."""
         dt, box = self.plan.dt, self.box_at(params)
-        V = start_geometry[0]
+        V, Ax0, Az0 = start_geometry
         force, phi0, phi1, its01 = self.fluid_force(s, u, w, params, start_geometry, predicted)
         body, f = self.move_body(s, force, params)
         # exact open-volume change of the step, through the faces open over it
         V_new = box.open_volume(body.z)
         source = -(V_new - V) / dt
-        geometry = self.closing_faces(s.F, V, V_new, *box.faces_over_step(s.body.z, body.z))
+        geometry = self.closing_faces(s.F, V, V_new, Ax0, box.faces_over_step(Az0, s.body.z, body.z))
         phi_guess = phi0 + body.w * phi1
         u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=body.w)
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
