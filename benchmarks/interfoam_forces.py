@@ -257,6 +257,29 @@ def chart(case: str, foam: dict, ours: dict, tab: dict, means: dict, path: Path)
     save_figure(fig, path)
 
 
+def check_options(ap, a) -> None:
+    """Stop with argparse's error naming the option, its value and what is allowed, before
+    anything runs: --t-end, --every, --output-rate, --factor here, the rest by the plan and interFoam's
+    mesh (the box must sit on its cell faces)."""
+    if not a.t_end > 0.1:
+        ap.error(f"--t-end: {a.t_end:g} s: allowed > 0.1 s (the force's windows start at 0.1 s, the box in the water)")
+    if not 0 < a.every <= a.t_end:
+        ap.error(f"--every: {a.every:g} s: allowed (0, --t-end = {a.t_end:g}] s")
+    if not a.output_rate > 0:
+        ap.error(f"--output-rate: {a.output_rate:g} Hz: allowed > 0")
+    if not a.factor > 0:
+        ap.error(f"--factor: {a.factor:g}: allowed > 0 (interFoam's spacing over the paper's)")
+    scene = pj.from_name(CASES[a.case])
+    try:
+        run = dataclasses.replace(scene.run, t_end=a.t_end, resolution=a.resolution, frames=a.every,
+                                  output_rate=a.output_rate)
+        pj.plan(scene.replace(run=run), "rans")
+        paper_plan = pj.plan(scene, "rans", resolution="paper", t_end=a.t_end)
+        foam_mesh(scene, a.factor, scene.box_bottom0() - paper_plan.dz * a.factor, paper_plan).cells()
+    except (pj.errors.SceneError, ValueError) as e:
+        ap.error(str(e))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="III", choices=sorted(CASES))
@@ -266,6 +289,7 @@ def main() -> None:
     ap.add_argument("--resolution", default="paper", help="our grid's preset")
     ap.add_argument("--output-rate", type=float, default=2000.0, help="[Hz] our box's record (2000: about every step)")
     a = ap.parse_args()
+    check_options(ap, a)
     env = openfoam_env()
     if env is None:
         print("interFoam is not installed (Debian: apt-get install openfoam): nothing measured, nothing written")
