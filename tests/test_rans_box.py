@@ -188,6 +188,59 @@ def steady_box_force(speed, t_end):
     return z, force, crossing, plan
 
 
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="open (#40 item 3): the advection across the box's "
+                   "bottom reads the faces inside the box (u = 0) as water, so the downward transport under a falling "
+                   "bottom slows the row it crosses by about dt w u / dz a step: u* = 0.2753 for 0.3 here "
+                   "(2026-12-24). Free-slip ghosts "
+                   "(branch issue40-free-slip-ghosts) remove it and take the force deficit along a prescribed entry "
+                   "from 5-6% to 3-4% below interFoam's, but shorten the small heave's period 5% (paper grid 0.772 -> "
+                   "0.732 s) and part the coarse grid's from it by 2.8%: not on main until that is understood")
+def test_the_squeeze_flow_under_a_falling_box_keeps_its_speed_in_the_predictor():
+    """A uniform flow (u, w) = (0.3, -0.37) m/s under Case I's box falling at 0.37 m/s, its bottom
+    half-way through a row (coarse, float64): the momentum predictor's advection leaves the
+    horizontal speed of the row the bottom crosses as it leaves the rows below, since the
+    box's bottom is a free-slip wall (no shear across it). A sink of w u / dz in that one row
+    is w u per metre of bottom at any grid spacing (benchmarks/interfoam_steady.py)."""
+    import equinox as eqx
+
+    from plungerjax.trajectory import Trajectory
+
+    scene = pj.from_name("L10H10M3")
+    plan = pj.plan(scene, "rans", resolution="coarse", precision="float64", box_motion="prescribed",
+                   friction_model="none", t_end=0.01)
+    W, U, Z = -0.37, 0.3, scene.box_bottom0() - 0.5 * plan.dz
+    t = np.array([0.0, 1.0])
+    solver = get_solver("rans", scene, plan, trajectory=Trajectory.from_arrays(t, Z + W * t, "steady"))
+    params = scene.params().astype(jnp.float64)
+    s = solver.init(params)
+    s = eqx.tree_at(lambda q: (q.u, q.w, q.body.w), s, (jnp.full_like(s.u, U), jnp.full_like(s.w, W),
+                                                         jnp.asarray(W, s.body.w.dtype)))
+    geometry = solver.geometry(s.body.z, solver.box_at(params))
+    predicted = solver.predicted_cells(s, params, geometry)
+    zero = (jnp.zeros_like(s.u), jnp.zeros_like(s.w))
+    u, _ = solver.predictor(s, params, geometry, predicted, *zero)
+    j = int(np.floor(Z / plan.dz))  # the row the bottom crosses
+    front = int(round(scene.box.length / plan.dx))
+    inner = slice(3, front - 2)  # away from the end wall and the front
+    assert 0.4 < float(geometry[1][5, j]) < 0.6  # the row is cut half-way
+    np.testing.assert_allclose(np.asarray(u[inner, j - 2:j + 1]), U, rtol=0, atol=1e-12)
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="open (#40 item 3): a cut-cell sawtooth at each row "
+                   "crossing (coarse, 0.37 m/s): the force jumps 8-24% up in the two steps after the bottom enters a "
+                   "row and sags through it (2026-12-24; with the free-slip ghosts of branch issue40-free-slip-ghosts "
+                   "it climbs 2-3% a step through a row and drops 7-11% one or two steps after the next). "
+                   "benchmarks/interfoam_steady.py compares its window means with interFoam")
+def test_a_steady_descent_feels_a_smooth_force():
+    """Driven down at 0.37 m/s through still water (`steady_box_force`, 0.1 s), the force grows
+    smoothly (the squeeze flow's rho W^2 L^3 / g^2 and the rising buoyancy): no step changes it
+    by more than 3% after the start-up (0.02 s)."""
+    z, force, _, plan = steady_box_force(-0.37, 0.1)
+    start = int(round(0.02 / plan.dt))
+    change = np.abs(np.diff(force[start:])) / np.abs(force[start + 1:])
+    assert change.max() < 0.03, (change.max(), start + int(np.argmax(change)))
+
+
 def test_a_box_crossing_a_grid_row_feels_no_dip_in_the_water_force():
     """Driven down at 0.37 m/s (`steady_box_force`, 0.1 s): the force at a step whose bottom
     crosses a grid face lies between its neighbours' (to 1%), as a smooth motion's must.
