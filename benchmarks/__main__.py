@@ -62,6 +62,9 @@ SUITE = {
     # ours paper, to 0.32 s (~2.5 min here); quick: ours coarse to 0.2 s
     "interfoam_forces": ("interfoam_forces.py", [], ["--resolution", "coarse", "--t-end", "0.2",
                                                      "--output-rate", "1000"]),  # says so and skips without interFoam
+    # #40 item 3: the water's force along four prescribed motions (submerged, accelerating, entering, touching),
+    # interFoam at 2x and 1x the paper spacing beside our grid (~25 min here); quick: submerged, x2, coarse (~30 s)
+    "interfoam_steady": ("interfoam_steady.py", [], ["--quick"]),  # says so and skips without interFoam
     "friction_models": ("friction_models.py", [], ["--quick"]),  # quick: coarse, Case III, 0.5 s (~5 min)
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
     "enclosed_air": ("enclosed_air.py", [], ["--cases", "II", "--resolution", "coarse", "--t-end", "0.5"]),
