@@ -65,6 +65,9 @@ SUITE = {
     # #40 item 3: the water's force along four prescribed motions (submerged, accelerating, entering, touching),
     # interFoam at 2x and 1x the paper spacing beside our grid (~25 min here); quick: submerged, x2, coarse (~30 s)
     "interfoam_steady": ("interfoam_steady.py", [], ["--quick"]),  # says so and skips without interFoam
+    # #33: the small heave of a 600 kg/m^3 box by interFoam's own body beside our grid (~12 min here for 1.6 s at
+    # 10 x 5 mm, 15 outer correctors); quick: to 0.9 s, our grid coarse
+    "interfoam_heave": ("interfoam_heave.py", [], ["--quick"]),  # says so and skips without interFoam
     "friction_models": ("friction_models.py", [], ["--quick"]),  # quick: coarse, Case III, 0.5 s (~5 min)
     "slow_tests": ("slow_tests.py", [], ["--quick"]),  # the validation CI deselects (`pytest -m slow`)
     "enclosed_air": ("enclosed_air.py", [], ["--cases", "II", "--resolution", "coarse", "--t-end", "0.5"]),
