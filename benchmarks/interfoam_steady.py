@@ -24,7 +24,8 @@ recorded) with the box prescribed along the same table, and with `--sph` our SPH
 float32, every 0.2 ms). Per code the fluid force's means over windows (10 ms for Case I's box,
 20 ms for Case III's; `entering` from 0.08 s, past the entry). The SPH's force carries the
 weakly compressible tank's acoustic oscillation (along interFoam's Case III fall: 10-30 Hz, +-20
-N/m; in `accelerating` +-150 N/m), which windows this short do not average out.
+N/m; in `accelerating` +-150 N/m), which windows this short do not average out. The pressure
+in the row under the box and in the column beside its front is kept every FIELD_DT (both grids).
 
     python benchmarks/interfoam_steady.py [--motions submerged,entering] [--factors 2,1]
         [--resolutions coarse,paper] [--sph] [--no-interfoam] [--label TEXT] [--quick]
@@ -41,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 from _common import RESULTS, comma_list, earlier, save_figure, write
-from _openfoam import foam, openfoam_env
+from _openfoam import foam, is_time, openfoam_env, read_alpha
 from interfoam_forces import faces_from_bins, forces_function, read_bins
 from interfoam_plunger import foam_mesh, prepare, write_case
 
@@ -59,6 +60,8 @@ ACCELERATION = 4.0  # [m/s^2, down] of `accelerating`
 # so an acceleration is resolved only as finely as the table (interfoam_forces.TABLE_DT)
 TABLE_DT = 1e-4
 SPH_OUTPUT_RATE = 5000.0  # [Hz]
+FIELD_DT = 0.05  # [s] the pressure along the bottom and beside the front is kept at these multiples
+FRONT_Z = np.arange(0.06, 0.2501, 0.01)  # [m] heights of the pressure kept in the column beside the front
 
 
 def motion_table(name: str):
@@ -82,7 +85,7 @@ def foam_force(env, name: str, factor: float) -> dict:
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
         write_case(root, mesh, scene, t_tab, z_tab - scene.box_bottom0(), t_end, paper.dt * factor, "laminar",
-                   write_interval=t_end)
+                   write_interval=FIELD_DT)
         control = root / "system/controlDict"
         text = control.read_text()
         control.write_text(text.replace("functions {\n", "functions {\n" + forces_function(mesh) + "\n", 1))
@@ -91,8 +94,37 @@ def foam_force(env, name: str, factor: float) -> dict:
               f"to {t_end:g} s ...", flush=True)
         wall, cpu, _ = foam(env, root, "interFoam")
         bins = faces_from_bins(read_bins(root / "postProcessing/box_forces/0/forceBin.dat"), mesh.dx)
+        c, profiles = mesh.cells(), {}
+        for q in sorted(q for q in root.iterdir() if is_time(q.name) and float(q.name) > 0):
+            tq = float(q.name)
+            _, yb, yt = mesh.geometry(c, float(np.interp(tq, t_tab, z_tab)) - scene.box_bottom0())
+            Z = float(np.interp(tq, t_tab, z_tab))
+            profiles[f"{tq:.3g}"] = foam_profiles(c, yb, yt, read_alpha(q / "p", len(c["col"])), Z, mesh)
     return {"t": bins["t"], "fluid": bins["fluid"], "wall_s": wall, "cpu_s": cpu,
-            "cells_mm": [mesh.dx * 1e3, mesh.dz * 1e3]}
+            "cells_mm": [mesh.dx * 1e3, mesh.dz * 1e3], "profiles": profiles}
+
+
+def foam_profiles(c, yb, yt, p, Z, mesh) -> dict:
+    """interFoam's pressure [Pa] in the row under the box bottom (at Z, x < L) and, at FRONT_Z,
+    in the column beside the front (interpolated between its cell centres)."""
+    under = np.isclose(yt, Z, atol=1e-6) & (c["xc"] < mesh.L)
+    order = np.flatnonzero(under)[np.argsort(c["xc"][under])]
+    col = np.isclose(c["xc"], mesh.L + mesh.dx / 2, atol=1e-6)
+    ic = np.flatnonzero(col)[np.argsort(yb[col])]
+    front = np.interp(FRONT_Z, 0.5 * (yb[ic] + yt[ic]), p[ic])
+    return {"x_under_m": np.round(c["xc"][order], 5).tolist(), "under": np.round(p[order], 1).tolist(),
+            "front": np.round(front, 1).tolist()}
+
+
+def grid_profiles(r, plan, Z: float, k: int, L: float) -> dict:
+    """Our grid's pressure [Pa] in the first open row under the bottom (x < L) and, at FRONT_Z,
+    in the column beside the front, from frame k of the result r."""
+    p = np.asarray(r.fields["p"][k], float)
+    j = int(np.ceil(Z / plan.dz - 1e-6)) - 1
+    n = int(round(L / plan.dx))
+    zc = (np.arange(p.shape[1]) + 0.5) * plan.dz
+    return {"x_under_m": np.round((np.arange(n) + 0.5) * plan.dx, 5).tolist(), "under": np.round(p[:n, j], 1).tolist(),
+            "front": np.round(np.interp(FRONT_Z, zc, p[n]), 1).tolist()}
 
 
 def ours_force(name: str, solver: str, resolution: str) -> dict:
@@ -104,14 +136,20 @@ def ours_force(name: str, solver: str, resolution: str) -> dict:
     scene, t_tab, z_tab = motion_table(name)
     grid = solver == "rans"
     rate = 1.0 / pj.plan(scene, solver, resolution=resolution, t_end=t_end).dt if grid else SPH_OUTPUT_RATE
-    scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end, resolution=resolution, output_rate=rate))
+    scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end, resolution=resolution, output_rate=rate,
+                                                  frames=FIELD_DT if grid else None))
     plan = pj.plan(scene, solver, precision="float64" if grid else "float32", friction_model="none",
                    box_motion="prescribed")
     t0 = time.perf_counter()
     r = simulate(scene, solver, plan=plan, progress=False, trajectory=Trajectory.from_arrays(t_tab, z_tab, name))
     wall = time.perf_counter() - t0
     print(f"our {solver} ({resolution}), {name}: {wall:.0f} s", flush=True)
-    return {"t": np.asarray(r.body.time, float), "fluid": np.asarray(r.body.forces, float)[:, 0], "wall_s": wall}
+    profiles = {}
+    for k, tk in enumerate(np.asarray(r.field_time, float) if grid else []):
+        if tk > 0:
+            profiles[f"{tk:.3g}"] = grid_profiles(r, plan, float(np.interp(tk, t_tab, z_tab)), k, scene.box.length)
+    return {"t": np.asarray(r.body.time, float), "fluid": np.asarray(r.body.forces, float)[:, 0], "wall_s": wall,
+            "profiles": profiles}
 
 
 def window_means(name: str, t, f) -> dict:
@@ -224,6 +262,8 @@ def main() -> None:
         entry.setdefault("interfoam_cells_mm", {}).update(cells)
         entry.setdefault("wall_s", {}).update({k: round(r["wall_s"], 1) for k, r in runs.items()})
         entry.setdefault("window_means_N_per_m", {}).update(means)
+        entry["front_column_z_m"] = np.round(FRONT_Z, 3).tolist()
+        entry.setdefault("pressure_Pa", {}).update({k: r["profiles"] for k, r in runs.items() if r.get("profiles")})
         entry["over_reference"] = {who: ratios(m, entry["window_means_N_per_m"][finest])
                                    for who, m in entry["window_means_N_per_m"].items() if who != finest}
         records[name] = {who: (r["t"], r["fluid"]) for who, r in runs.items()}
