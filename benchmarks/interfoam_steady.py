@@ -28,7 +28,7 @@ N/m; in `accelerating` +-150 N/m), which windows this short do not average out. 
 in the row under the box and in the column beside its front is kept every FIELD_DT (both grids).
 
     python benchmarks/interfoam_steady.py [--motions submerged,entering] [--factors 2,1]
-        [--resolutions coarse,paper] [--sph] [--no-interfoam] [--label TEXT] [--quick]
+        [--resolutions coarse,paper] [--sph] [--no-interfoam] [--label TEXT] [--dt-scale 1] [--quick]
         -> results/interfoam_steady.json, interfoam_steady.png
 """
 
@@ -127,7 +127,7 @@ def grid_profiles(r, plan, Z: float, k: int, L: float) -> dict:
             "front": np.round(np.interp(FRONT_Z, zc, p[n]), 1).tolist()}
 
 
-def ours_force(name: str, solver: str, resolution: str) -> dict:
+def ours_force(name: str, solver: str, resolution: str, dt_scale: float = 1.0) -> dict:
     """Our grid (float64, every step) or SPH (float32, SPH_OUTPUT_RATE) along the motion."""
     from plungerjax.simulate import simulate
     from plungerjax.trajectory import Trajectory
@@ -135,11 +135,12 @@ def ours_force(name: str, solver: str, resolution: str) -> dict:
     case, speed, t_end, _, _, _ = MOTIONS[name]
     scene, t_tab, z_tab = motion_table(name)
     grid = solver == "rans"
-    rate = 1.0 / pj.plan(scene, solver, resolution=resolution, t_end=t_end).dt if grid else SPH_OUTPUT_RATE
+    planned = pj.plan(scene, solver, resolution=resolution, t_end=t_end, dt_scale=dt_scale)
+    rate = 1.0 / planned.dt if grid else SPH_OUTPUT_RATE
     scene = scene.replace(run=dataclasses.replace(scene.run, t_end=t_end, resolution=resolution, output_rate=rate,
                                                   frames=FIELD_DT if grid else None))
     plan = pj.plan(scene, solver, precision="float64" if grid else "float32", friction_model="none",
-                   box_motion="prescribed")
+                   box_motion="prescribed", dt_scale=dt_scale)
     t0 = time.perf_counter()
     r = simulate(scene, solver, plan=plan, progress=False, trajectory=Trajectory.from_arrays(t_tab, z_tab, name))
     wall = time.perf_counter() - t0
@@ -213,11 +214,15 @@ def main() -> None:
     ap.add_argument("--sph", action="store_true", help="add our SPH (its force swings with the tank's acoustics)")
     ap.add_argument("--no-interfoam", action="store_true", help="our runs only, beside interFoam's recorded ones")
     ap.add_argument("--label", default="", help="added to our runs' names (e.g. the code they measure)")
+    ap.add_argument("--dt-scale", type=float, default=1.0,
+                    help="our grid's step over the planned one (the fine grid's impulsive start needs 0.7)")
     ap.add_argument("--quick", action="store_true", help="submerged only, interFoam x2, our grid coarse, no SPH")
     a = ap.parse_args()
     if a.quick:
         a.motions, a.factors, a.resolutions, a.sph = "submerged", "2", "coarse", False
     motions = comma_list(ap, "--motions", a.motions, MOTIONS)
+    if not 0 < a.dt_scale <= 1:
+        ap.error(f"--dt-scale: {a.dt_scale:g}: allowed (0, 1]")
     resolutions = comma_list(ap, "--resolutions", a.resolutions, ("coarse", "paper", "fine"))
     try:
         factors = [float(v) for v in a.factors.split(",")]
@@ -249,7 +254,8 @@ def main() -> None:
         for f in [] if a.no_interfoam else sorted(factors, reverse=True):
             runs[f"interFoam x{f:g}"] = foam_force(env, name, f)
         for res in resolutions:
-            runs[f"our grid ({res}{label})"] = ours_force(name, "rans", res)
+            scaled = f", dt x {a.dt_scale:g}" if a.dt_scale != 1 else ""
+            runs[f"our grid ({res}{label}{scaled})"] = ours_force(name, "rans", res, a.dt_scale)
         if a.sph:
             runs[f"our SPH (paper{label})"] = ours_force(name, "sph", "paper")
         means = {who: window_means(name, r["t"], r["fluid"]) for who, r in runs.items()}
