@@ -73,9 +73,11 @@ SLAM_WINDOW = 0.05  # [s] after the box bottom reaches the still-water level: wh
 
 
 # -- the case: interfoam_plunger's, with the box free ----------------------------------
-def write_fall_case(root: Path, mesh, scene, t_end: float, max_dt: float, turbulence: str) -> None:
+def write_fall_case(root: Path, mesh, scene, t_end: float, max_dt: float, turbulence: str,
+                    relaxation: float = ACCELERATION_RELAXATION, correctors: int = OUTER_CORRECTORS) -> None:
     """interfoam_plunger's case with the box moved by the six-degree-of-freedom boundary
-    condition instead of a table: the layered mesh follows the box patch's displacement."""
+    condition instead of a table: the layered mesh follows the box patch's displacement, the
+    body's acceleration relaxed by `relaxation` over `correctors` outer correctors a step."""
     write_case(root, mesh, scene, [0.0, t_end], [0.0, 0.0], t_end, max_dt, turbulence, write_interval=FALL_WRITE_DT)
     follow = "type uniformFollow; patch box;"
     write_dict(root / "constant/dynamicMeshDict", "dictionary", f"""dynamicFvMesh dynamicMotionSolverFvMesh;
@@ -94,7 +96,7 @@ displacementLayeredMotionCoeffs {{ regions {{
     body = f"""type sixDoFRigidBodyDisplacement; mass {mass:.10g};
     centreOfMass ({com[0]:.10g} {com[1]:.10g} {com[2]:.10g});
     momentOfInertia ({inertia:.6g} {inertia:.6g} {inertia:.6g});
-    velocity (0 0 0); rho rho; report on; accelerationRelaxation {ACCELERATION_RELAXATION}; accelerationDamping 1;
+    velocity (0 0 0); rho rho; report on; accelerationRelaxation {relaxation}; accelerationDamping 1;
     constraints {{ maxIterations 500;
       vertical {{ sixDoFRigidBodyMotionConstraint line; centreOfRotation ({com[0]:.10g} {com[1]:.10g} {com[2]:.10g});
                  direction (0 1 0); }}
@@ -109,7 +111,7 @@ boundaryField {{
 }}
 """)
     text = (root / "system/fvSolution").read_text()
-    text = text.replace("nOuterCorrectors 1;", f"nOuterCorrectors {OUTER_CORRECTORS};")
+    text = text.replace("nOuterCorrectors 1;", f"nOuterCorrectors {correctors};")
     text = text.replace("moveMeshOuterCorrectors no;", "moveMeshOuterCorrectors yes;")
     (root / "system/fvSolution").write_text(text)
 

@@ -29,12 +29,12 @@ import tempfile
 import time
 from pathlib import Path
 
-import interfoam_fall
 import jax
 import jax.numpy as jnp
 import numpy as np
 from _common import RESULTS, earlier, save_figure, write
 from _openfoam import openfoam_env
+from interfoam_fall import run_free_fall, write_fall_case
 from interfoam_plunger import foam_mesh, prepare
 
 import plungerjax as pj
@@ -77,14 +77,13 @@ def foam_heave(env, factor: float, t_end: float, relaxation: float, correctors: 
     scene, z_a = heave_scene(t_end, "paper")
     paper = pj.plan(scene, "rans", resolution="paper", t_end=t_end)
     mesh = foam_mesh(scene, factor, 2 * RELEASE, paper)
-    interfoam_fall.ACCELERATION_RELAXATION, interfoam_fall.OUTER_CORRECTORS = relaxation, correctors
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
-        interfoam_fall.write_fall_case(root, mesh, scene, t_end, paper.dt * factor, "laminar")
+        write_fall_case(root, mesh, scene, t_end, paper.dt * factor, "laminar", relaxation, correctors)
         prepare(env, root)
         print(f"interFoam's heave, x{factor:g} ({mesh.dx * 1e3:g} x {mesh.dz * 1e3:g} mm), r = {relaxation:g}, "
               f"{correctors} correctors, to {t_end:g} s ...", flush=True)
-        rows, wall, cpu, _ = interfoam_fall.run_free_fall(env, root, -1.0)
+        rows, wall, cpu, _ = run_free_fall(env, root, -1.0)
     t = np.array(sorted(rows))
     z = np.array([rows[s][0] for s in t]) - mesh.B / 2
     return {"t": t, "z": z, "wall_s": wall, "cpu_s": cpu, "cells_mm": [mesh.dx * 1e3, mesh.dz * 1e3], "z_a": z_a}

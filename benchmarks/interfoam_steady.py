@@ -39,6 +39,7 @@ import dataclasses
 import tempfile
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from _common import RESULTS, comma_list, earlier, save_figure, write
@@ -49,12 +50,19 @@ from interfoam_plunger import foam_mesh, prepare, write_case
 import plungerjax as pj
 
 NAME = "interfoam_steady"
-# name: (scene, speed [m/s, down; 0: accelerating], t_end [s], window [s], first window's start [s],
-#        the box's start above the still water [m]: None for the scene's)
-MOTIONS = {"submerged": ("L10H10M3", 0.37, 0.1, 0.01, 0.01, None),
-           "accelerating": ("L10H10M3", 0.0, 0.1, 0.01, 0.01, None),
-           "entering": ("L10H18P3", 0.55, 0.3, 0.02, 0.08, None),
-           "touching": ("L10H18P3", 0.55, 0.24, 0.02, 0.02, 0.0)}
+class Motion(NamedTuple):
+    scene: str
+    speed: float  # [m/s, down; 0: accelerating at ACCELERATION]
+    t_end: float  # [s]
+    window: float  # [s] of the force's means
+    start: float  # [s] the first window's
+    box_start: float | None  # [m] the box bottom's start above the still water; None: the scene's
+
+
+MOTIONS = {"submerged": Motion("L10H10M3", 0.37, 0.1, 0.01, 0.01, None),
+           "accelerating": Motion("L10H10M3", 0.0, 0.1, 0.01, 0.01, None),
+           "entering": Motion("L10H18P3", 0.55, 0.3, 0.02, 0.08, None),
+           "touching": Motion("L10H18P3", 0.55, 0.24, 0.02, 0.02, 0.0)}
 ACCELERATION = 4.0  # [m/s^2, down] of `accelerating`
 # [s] the motion's table: a prescribed box's velocity is the table's slope, piecewise constant,
 # so an acceleration is resolved only as finely as the table (interfoam_forces.TABLE_DT)
@@ -67,18 +75,18 @@ FRONT_Z = np.arange(0.06, 0.2501, 0.01)  # [m] heights of the pressure kept in t
 def motion_table(name: str):
     """(scene, t, z of the bottom) of a motion from the scene's start: constant speed, or
     constant acceleration from rest."""
-    case, speed, t_end, _, _, start = MOTIONS[name]
-    scene = pj.from_name(case)
-    if start is not None:
-        scene = scene.replace(box=dataclasses.replace(scene.box, start=start))
-    t = np.arange(0.0, t_end + 0.01 + TABLE_DT / 2, TABLE_DT)
-    travel = speed * t if speed > 0 else 0.5 * ACCELERATION * t**2
+    m = MOTIONS[name]
+    scene = pj.from_name(m.scene)
+    if m.box_start is not None:
+        scene = scene.replace(box=dataclasses.replace(scene.box, start=m.box_start))
+    t = np.arange(0.0, m.t_end + 0.01 + TABLE_DT / 2, TABLE_DT)
+    travel = m.speed * t if m.speed > 0 else 0.5 * ACCELERATION * t**2
     return scene, t, scene.box_bottom0() - travel
 
 
 def foam_force(env, name: str, factor: float) -> dict:
     """interFoam along the motion: the fluid force on the box every step [N/m]."""
-    case, speed, t_end, _, _, _ = MOTIONS[name]
+    case, t_end = MOTIONS[name].scene, MOTIONS[name].t_end
     scene, t_tab, z_tab = motion_table(name)
     paper = pj.plan(scene, "rans", resolution="paper", t_end=t_end)
     mesh = foam_mesh(scene, factor, scene.box_bottom0() - z_tab[-1], paper)
@@ -97,8 +105,8 @@ def foam_force(env, name: str, factor: float) -> dict:
         c, profiles = mesh.cells(), {}
         for q in sorted(q for q in root.iterdir() if is_time(q.name) and float(q.name) > 0):
             tq = float(q.name)
-            _, yb, yt = mesh.geometry(c, float(np.interp(tq, t_tab, z_tab)) - scene.box_bottom0())
             Z = float(np.interp(tq, t_tab, z_tab))
+            _, yb, yt = mesh.geometry(c, Z - scene.box_bottom0())
             profiles[f"{tq:.3g}"] = foam_profiles(c, yb, yt, read_alpha(q / "p", len(c["col"])), Z, mesh)
     return {"t": bins["t"], "fluid": bins["fluid"], "wall_s": wall, "cpu_s": cpu,
             "cells_mm": [mesh.dx * 1e3, mesh.dz * 1e3], "profiles": profiles}
@@ -132,7 +140,7 @@ def ours_force(name: str, solver: str, resolution: str, dt_scale: float = 1.0) -
     from plungerjax.simulate import simulate
     from plungerjax.trajectory import Trajectory
 
-    case, speed, t_end, _, _, _ = MOTIONS[name]
+    t_end = MOTIONS[name].t_end
     scene, t_tab, z_tab = motion_table(name)
     grid = solver == "rans"
     planned = pj.plan(scene, solver, resolution=resolution, t_end=t_end, dt_scale=dt_scale)
@@ -232,7 +240,7 @@ def main() -> None:
         ap.error(f"--factors: {a.factors}: allowed numbers > 0")
     for name in motions:  # the box must sit on interFoam's cell faces: say so before anything runs
         scene, _, z_tab = motion_table(name)
-        paper = pj.plan(scene, "rans", resolution="paper", t_end=MOTIONS[name][2])
+        paper = pj.plan(scene, "rans", resolution="paper", t_end=MOTIONS[name].t_end)
         for f in factors:
             try:
                 foam_mesh(scene, f, scene.box_bottom0() - z_tab[-1], paper).cells()
@@ -249,7 +257,7 @@ def main() -> None:
         if f"interFoam x{min(factors):g}" not in entries.get(name, {}).get("window_means_N_per_m", {}):
             ap.error(f"--no-interfoam: no interFoam x{min(factors):g} run of {name} in {NAME}.json: run it first")
     for name in motions:
-        case, speed, t_end, window, start, _ = MOTIONS[name]
+        case, speed, t_end, window = MOTIONS[name][:4]
         runs, label = {}, f", {a.label}" if a.label else ""
         for f in [] if a.no_interfoam else sorted(factors, reverse=True):
             runs[f"interFoam x{f:g}"] = foam_force(env, name, f)
