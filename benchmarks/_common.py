@@ -192,6 +192,22 @@ def holds(x, bound, kind) -> bool:
                  ">": x > bound, ">=": x >= bound}[kind])
 
 
+def stage_times(solver, state, params, repeats=7) -> dict:
+    """Median seconds of each of the solver's stages (`solver.stages`, in order), each jitted
+    alone on the work the stages before it hand on from `state`, of the whole step, and the
+    stages' sum (`parts_sum`; against `whole_step`, what the fusion across stages saves)."""
+    import jax
+
+    work, parts = state, {}
+    for stage in solver.stages:
+        run = jax.jit(stage.run)
+        parts[stage.name] = median_call(run, work, params, repeats=repeats)
+        work = run(work, params)
+    parts["whole_step"] = median_call(jax.jit(solver.step), state, params, repeats=repeats)
+    parts["parts_sum"] = sum(v for k, v in parts.items() if k != "whole_step")
+    return parts
+
+
 def median_call(fn, *args, repeats=7):
     """Median seconds of `repeats` calls of fn(*args), after one call that compiles."""
     block(fn(*args))

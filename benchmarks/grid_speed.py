@@ -4,10 +4,10 @@ before cropping), float32 and float64 (issues: grid solver item 6, box item 6).
 Reports, per precision: compile time apart; wall seconds per simulated second (median of
 repeats of a fixed window of steps, started from the state at t = 0.2 s, box falling);
 CG iterations per step (three solves: phi0, phi1 and the exact-volume solve); and the
-split of a step among turbulence, connectivity (the flood fill that finds enclosed air),
-the momentum predictor (walls, advection, stresses, gravity, the bed and the outlet), the
-pressure solve (with the box coupling) and VOF, each the solver's own stage method jitted
-alone on the same state (median of repeats). Ratios: float64 over float32 (same process).
+split of a step among the solver's own stages (`RansSolver.stages`: geometry, turbulence,
+connectivity (the flood fill that finds enclosed air), the momentum predictor, the
+pressure solve with the box coupling, VOF), each jitted alone on the work the stages
+before it hand on from the same state (`_common.stage_times`, median of repeats). Ratios: float64 over float32 (same process).
 The host's speed (`_common.host_reference`) at the start and at the end (in `machine`).
 
     python benchmarks/grid_speed.py [--window 0.05] [--repeats 3] [--resolution paper]
@@ -24,36 +24,12 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-from _common import comma_list, compile_and_time, host_reference, median_call, write  # noqa: E402
+from _common import comma_list, compile_and_time, host_reference, stage_times, write  # noqa: E402
 from jax import lax  # noqa: E402
 
 import plungerjax as pj  # noqa: E402
 from plungerjax.simulate import run  # noqa: E402
 from plungerjax.solver import get_solver  # noqa: E402
-
-
-def stage_split(solver, s, params):
-    """Seconds per call of each stage of `RansSolver.step`, jitted alone on state s through
-    the solver's own methods (those the step calls, in its order: nothing copied here)."""
-    box = solver.box_at(params)
-    geom = jax.jit(lambda s: solver.geometry(s.body.z, box))(s)
-    _, _, fx, fz = jax.jit(solver.stresses)(s)
-    predicted = jax.jit(lambda s: solver.predicted_cells(s, params, geom))(s)
-    momentum = jax.jit(lambda s, fx, fz: solver.predictor(s, params, geom, predicted, fx, fz))
-    u, w = momentum(s, fx, fz)
-    proj = jax.jit(lambda s, u, w: solver.coupled_projection(s, u, w, params, geom, predicted))
-    u1, w1, _, _, _, body, _, geom1 = proj(s, u, w)
-    V_new = box.open_volume(body.z)
-    parts = {
-        "turbulence": median_call(jax.jit(solver.stresses), s),
-        "connectivity": median_call(jax.jit(lambda s: solver.predicted_cells(s, params, geom)), s),
-        "momentum": median_call(momentum, s, fx, fz),
-        "pressure_and_box": median_call(proj, s, u, w),
-        "vof": median_call(jax.jit(lambda s, u, w: solver.advect_fraction(s, u, w, geom1, V_new, box)), s, u1, w1),
-        "whole_step": median_call(jax.jit(lambda s: solver.step(s, params)), s),
-    }
-    parts["parts_sum"] = sum(v for k, v in parts.items() if k != "whole_step")
-    return parts
 
 
 def one_precision(precision, window, repeats, resolution="paper", split=True):
@@ -82,7 +58,7 @@ def one_precision(precision, window, repeats, resolution="paper", split=True):
         "wall_s_per_step": timing["median_s"] / n,
         "cg_iterations_per_step": {"mean": float(its.mean()), "max": int(its.max())},
         "warmup_run_to_0.2s_wall_s": warmup_s,
-        **({"stage_split_s": stage_split(solver, state, params)} if split else {}),
+        **({"stage_split_s": stage_times(solver, state, params)} if split else {}),
     }
 
 

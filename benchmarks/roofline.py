@@ -92,7 +92,7 @@ def sph_pair_loop(precision, resolution, repeats):
     plan = pj.plan(scene, "sph", resolution=resolution, precision=precision)
     solver = get_solver("sph", scene, plan)
     params = scene.params().astype(plan.dtype)
-    s, _ = jax.jit(solver.rates)(solver.init(params), params)
+    s = jax.jit(solver.refresh)(solver.init(params))  # the lists fresh
     fn = lambda x, z, u, w, rho, m, idx: water_sums(solver.k, params.alpha, x, z, u, w, rho, m, idx)
     timing, flops, nbytes = timed(fn, s.x, s.z, s.u, s.w, s.rho, s.mass, s.pairs, repeats=repeats)
     return {"particles": solver.n_particles, "pair_list_width": solver.list_width}, timing, flops, nbytes

@@ -30,7 +30,7 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from _common import comma_list, compile_and_time, median_call, write
+from _common import comma_list, compile_and_time, median_call, stage_times, write
 from jax import lax
 
 import plungerjax as pj
@@ -43,21 +43,12 @@ DAM_BREAK_20K_FROM = 0.2  # [s] timed from the collapsing column, the lists rebu
 
 
 def stage_split(solver, s, params):
-    """Each stage jitted alone on the state at 0.25 s, through the solver's own methods (the
-    ones its step calls): a list build (sort and both lists), the three pair passes over
-    the lists, and a whole step; with the share of
-    steps that rebuilt the lists over the timed window (`build_fraction`, filled in by
-    the caller), build x fraction + passes estimates a step."""
-    s2, _ = solver.rates(s, params)
-    parts = {
-        "list_build": median_call(jax.jit(solver.rebuild), s),
-        "water_momentum": median_call(jax.jit(lambda s: solver.water_rates(s, params)), s2),
-        "boundary": median_call(jax.jit(solver.boundary_rates), s2),
-        "continuity": median_call(jax.jit(lambda s: solver.density_rate(s, s.u, s.w)), s2),
-        "whole_step": median_call(jax.jit(lambda s: solver.step(s, params)), s),
-    }
-    parts["parts_sum"] = sum(v for n, v in parts.items() if n != "whole_step")
-    return parts
+    """The solver's own stages (`SphSolver.stages`: neighbours, pair_sums, body, integrate),
+    each jitted alone on the work the stages before it hand on from the state at 0.25 s
+    (`_common.stage_times`), and a forced list build (the neighbours stage rebuilds on the
+    share of steps `build_fraction`, filled in by the caller: list_build x fraction + the
+    stages estimates a step)."""
+    return {"list_build": median_call(jax.jit(solver.rebuild), s), **stage_times(solver, s, params)}
 
 
 def one_precision(precision, window, repeats, resolution="paper"):

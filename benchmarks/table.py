@@ -20,21 +20,27 @@ DOCS_HEADER = ("# Benchmarks\n\nThe tables of `benchmarks/results/*.json`, writt
                "benchmark holds the code to: [validation.md](validation.md).\n\n")
 
 
+GRID_STAGES = {"geometry": "geometry", "turbulence": "turbulence", "connectivity": "connectivity",
+               "momentum": "momentum", "pressure": "pressure + box", "vof": "VOF"}  # RansSolver.stages: column
+SPH_STAGES = {"pair_sums": "pair sums", "body": "body", "integrate": "integrate"}  # SphSolver.stages but neighbours
+SPH_STAGES_BEFORE = {"water_momentum": "water momentum", "boundary": "boundary", "continuity": "continuity"}
+
+
 def speed_table(d) -> list[str]:
     m = d["machine"]
     rows = [f"Grid solver speed, Case II at the {d.get('resolution', 'paper')} grid ({m['device']}, {m['cpu_count']} cores, "
             f"jax {m['jax']}, {m['date'][:10]}; `benchmarks/grid_speed.py`):", "",
             "| precision | grid | dt [s] | wall s / simulated s | compile [s] | CG its / step (3 solves) "
-            "| turbulence | connectivity | momentum | pressure + box | VOF | whole step [ms] |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "| " + " | ".join(GRID_STAGES.values()) + " | whole step [ms] |",
+            "|---|---|---|---|---|---|" + "---|" * (len(GRID_STAGES) + 1)]
     for p, r in d["precisions"].items():
         s = dict(r.get("stage_split_s", {}))  # absent: grid_speed.py --no-split
-        if "momentum_advection" in s:  # results measured before the split timed the whole predictor
-            s["momentum"] = s.pop("momentum_advection")
+        for old, new in (("momentum_advection", "momentum"), ("pressure_and_box", "pressure")):
+            if old in s:  # results measured before the split timed the whole predictor / the solver's stages
+                s[new] = s.pop(old)
         rows.append(f"| {p} | {r['grid'][0]} x {r['grid'][1]} | {r['dt']:.2e} | {r['wall_s_per_simulated_s']:.0f} "
                     f"| {r['compile_s']:.1f} | {r['cg_iterations_per_step']['mean']:.1f} "
-                    + " ".join(f"| {1e3 * s[k]:.1f} ms" if k in s else "| -"
-                               for k in ("turbulence", "connectivity", "momentum", "pressure_and_box", "vof"))
+                    + " ".join(f"| {1e3 * s[k]:.1f} ms" if k in s else "| -" for k in GRID_STAGES)
                     + (f" | {1e3 * s['whole_step']:.1f} |" if s else " | - |"))
     rows.append("")
     ratio = d.get("ratio_float64_over_float32")
@@ -68,18 +74,19 @@ def validation_table(d, title="Grid solver validation at the {res} grid, float64
 def sph_speed_table(d) -> list[str]:
     m = d["machine"]
     dp = {"coarse": 8, "paper": 4, "fine": 2}.get(d.get("resolution", "paper"), "?")
+    stages = SPH_STAGES if "pair_sums" in d["float32"]["split_s"] else SPH_STAGES_BEFORE  # measured before the stages
     rows = [f"SPH speed, Case II at dp = {dp} mm ({m['device']}, {m['cpu_count']} cores, jax {m['jax']}, "
             f"{m['date'][:10]}; `benchmarks/sph_speed.py`):", "",
             "| precision | particles | dt [s] | particle-steps / s | per CPU-second | wall s / simulated s | compile [s] "
-            "| list build (share of steps) | water momentum | boundary | continuity | list width (longest) |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "| list build (share of steps) | " + " | ".join(stages.values()) + " | list width (longest) |",
+            "|---|---|---|---|---|---|---|---|---|" + "---|" * len(stages)]
     for p in (p for p in ("float32", "float64") if p in d):  # sph_speed.py --precisions
         r = d[p]
         s = r["split_s"]
         rows.append(f"| {p} | {r['particles']} | {r['dt']:.2e} | {r['particle_steps_per_s']:.3g} "
                     f"| {r['particle_steps_per_cpu_s']:.3g} | {r['wall_s_per_sim_s']:.0f} | {r['compile_s']:.1f} "
                     f"| {1e3 * s['list_build']:.1f} ms ({100 * r['build_fraction']:.1f}%) "
-                    + " ".join(f"| {1e3 * s[k]:.2f} ms" for k in ("water_momentum", "boundary", "continuity"))
+                    + " ".join(f"| {1e3 * s[k]:.2f} ms" for k in stages)
                     + f" | {r['pair_list_width'][0]} ({r['longest_lists'][0]}) |")
     q = d["ratios"]
     ratio = f"float64 / float32 time: {q['float64_over_float32_time']:.2f}. " if "float64_over_float32_time" in q else ""

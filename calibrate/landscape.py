@@ -33,9 +33,10 @@ import numpy as np
 
 import plungerjax as pj
 from plungerjax import validation as v
-from plungerjax.calibrate import make_target
-from plungerjax.calibrate import misfit as calibrate_misfit
-from plungerjax.io import Records, atomic_path
+from plungerjax.io import atomic_path
+from plungerjax.misfit import make_target
+from plungerjax.misfit import misfit as calibrate_misfit
+from plungerjax.records import Records
 from plungerjax.scene import Column
 from plungerjax.simulate import rollout, simulate
 from plungerjax.solver import get_solver

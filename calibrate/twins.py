@@ -16,7 +16,7 @@ in `calibrate/results/summary.json` (fitted values, iterations, wall time, peak 
 
 Each fit also reports the Gauss-Newton standard errors of its parameters for records
 with `--noise` metres of noise (default 1 mm, the noisy study's level): whether such
-records could pin the parameters down at all (`calibrate.standard_errors`).
+records could pin the parameters down at all (`misfit.standard_errors`).
 
 Over 0.8 s at the paper preset the grid's gauges decorrelate in mu after the bottom stop
 (a local minimum at mu = 0.2-0.235; `landscape.py --study grid-case`): grid-mu there wants
@@ -38,7 +38,8 @@ import numpy as np
 
 import plungerjax as pj
 from plungerjax.calibrate import calibrate, plot_history, write_calibration
-from plungerjax.io import Records, atomic_path
+from plungerjax.io import atomic_path
+from plungerjax.records import Records
 from plungerjax.simulate import simulate
 
 RESULTS = Path(__file__).resolve().parent / "results"

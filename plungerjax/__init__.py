@@ -12,9 +12,10 @@ import os as _os
 _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from .errors import PlungerError, RecordError, SceneError, SimulationDiverged, SolverNotAvailable
-from .io import Result, read_records, read_result, write_result
+from .io import Result, read_result, write_result
 from .params import Params
 from .plan import Plan, plan
+from .records import read_records
 from .scene import CASES, TABLE1, Box, Flume, Gauges, RunSettings, Scene, Water, from_name
 from .scenefile import load
 from .simulate import simulate

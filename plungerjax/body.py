@@ -72,6 +72,8 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
+from .choices import FrictionModel
+from .protocol import FluidForce
 from .scene import FLUME_WIDTH, RHO_WATER, G
 
 NEWTON_STEPS = 12
@@ -94,26 +96,6 @@ class BodyState(eqx.Module):
     t_stop: jax.Array
     z_min: jax.Array
     kick: jax.Array
-
-
-class FluidForce(eqx.Module):
-    """Fluid force on the box per unit width [N m^-1], affine in the new velocity W':
-
-    fz(W') = fz0 + fz1 W'  vertical (up positive);
-    fx(W') = fx0 + fx1 W'  horizontal on the front face, positive pressing toward the wall;
-    fx_hydro               the still-water hydrostatic value of fx (the gap counter-pressure).
-    """
-
-    fz0: jax.Array
-    fz1: jax.Array
-    fx0: jax.Array
-    fx1: jax.Array
-    fx_hydro: jax.Array
-
-    @classmethod
-    def constant(cls, fz=0.0, fx=0.0, fx_hydro=0.0) -> FluidForce:
-        z = jnp.zeros_like(jnp.asarray(fz))
-        return cls(jnp.asarray(fz), z, jnp.asarray(fx) + z, z, jnp.asarray(fx_hydro) + z)
 
 
 class BodyModel(eqx.Module):
@@ -162,15 +144,15 @@ def normal_force(fx, fx_hydro, weight, model: str, side_ratio=0.0):
     """Normal force pressing the box on the walls it rubs (module docstring) [N m^-1];
     side_ratio = 2 L / W_f (the "sidewall" contact's area per metre of width)."""
     eps = N_EPS_FRACTION * weight
-    if model == "excess":
+    if model == FrictionModel.EXCESS:
         return ramp(fx - fx_hydro, eps)
-    if model == "coulomb":
+    if model == FrictionModel.COULOMB:
         return ramp(fx, eps)
-    if model == "sidewall":
+    if model == FrictionModel.SIDEWALL:
         return side_ratio * fx_hydro  # N = (2 L / W_f) F_x^hs, >= 0 and C^1 in z
-    if model == "none":
+    if model == FrictionModel.NONE:
         return jnp.zeros_like(fx)
-    raise ValueError(f"friction_model = {model!r}: allowed 'excess', 'coulomb', 'sidewall', 'none'")
+    raise ValueError(f"friction_model = '{model}': allowed {', '.join(FrictionModel)}")
 
 
 def side_ratio(params, model: BodyModel):

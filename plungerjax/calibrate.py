@@ -3,13 +3,9 @@
 `calibrate(scene, solver, records, params=("friction",))` fits the box friction
 coefficient mu (`friction`; grid and SPH with a dynamic box), SPH's artificial viscosity
 alpha (`alpha`) and, optionally, a clock offset between the records and the simulation
-(`offset`), by minimising the gauge misfit
-
-$$ J = \\frac{\\sum_g w_g \\, \\overline{(\\eta_g(t_k) - r_g(t_k + \\tau))^2}}{\\sum_g w_g} \\quad [\\mathrm{cm}^2] $$
-
-over the output times t_k inside the window, with the records r_g interpolated linearly
-to the shifted times (differentiable in the offset tau: the record's clock reads
-t + tau when the simulation's reads t).
+(`offset`), by minimising the gauge misfit J (misfit.py: the weighted mean square difference
+between the run's gauges and the records, shifted by the offset, over a window), with a
+record of the box's bottom beside it where one is given (`body_records`).
 
 Transformed space. Each parameter p in [lo, hi] is optimised as an unbounded u with
 p = lo (hi/lo)^sigmoid(u) (log-uniform: mu, alpha, positive and spanning decades) or
@@ -17,7 +13,7 @@ p = lo + (hi - lo) sigmoid(u) (the offset, of either sign), so no step leaves th
 physical range. Optimisers: L-BFGS (`"lbfgs"`, the default: optax's `scale_by_lbfgs`
 direction with an Armijo backtracking line search: the unit step with its gradient,
 which the next iteration reuses when the step is accepted, shorter ones forward runs only;
-see `_iteration`), optax's Adam (`"adam"`, `learning_rate` in u), or any optax
+see descent.py), optax's Adam (`"adam"`, `learning_rate` in u), or any optax
 `GradientTransformation`. Stops on the gradient norm in u
 (`gtol`), the relative loss change (`rtol`), `max_iter`, or a line search that finds no
 decrease ("line_search"); one progress line per iteration.
@@ -38,24 +34,34 @@ fails before any work, naming the parameter.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time as _time
 from dataclasses import dataclass, field
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optax
 
+from .choices import SOLVERS, BoxMotion, FrictionModel
+from .descent import descent_iteration, optimiser, tree_norm
 from .errors import RecordError, SceneError
+from .misfit import (
+    make_body_target,
+    make_target,
+    misfit,
+    normalised_residuals,
+    residual_count,
+    standard_errors,
+    weighted_residuals,
+)
+from .solver import planning
 
 PARAMS = ("friction", "alpha", "offset")
+PARAMS_OF_SOLVERS = {"friction": "mu is the box-wall friction", "alpha": "alpha is SPH's artificial viscosity"}
+# the parameters a solver reads (its planning's FITTED); offset is the records' time shift
 ALIASES = {"mu": "friction", "tau": "offset"}
 BOUNDS = {"friction": (0.01, 2.0), "alpha": (0.002, 0.5), "offset": (-0.05, 0.05)}  # [-], [-], [s]
 LOG_SCALED = {"friction": True, "alpha": True, "offset": False}
-LOSS_SCALE = 1e-4  # [m^2]: the misfit is reported in cm^2
 
 
 # ------------------------------------------------------------------ transformed space
@@ -75,128 +81,6 @@ def to_physical(name: str, u, bounds) -> jax.Array:
     if LOG_SCALED[name]:
         return jnp.exp(math.log(lo) + s * (math.log(hi) - math.log(lo)))
     return lo + s * (hi - lo)
-
-
-# ------------------------------------------------------------------------ the misfit
-class Target(eqx.Module):
-    """Records on the simulation's side: times (n_r,), eta (n_r, n_g) [m], per-gauge
-    weights (n_g,), and the window mask over the simulation's output times."""
-
-    time: jax.Array
-    eta: jax.Array
-    weights: jax.Array
-    mask: jax.Array  # (n_out + 1,) 1 inside the window
-
-
-def interpolate_records(target: Target, t) -> jax.Array:
-    """Records at times t (n_t,) -> (n_t, n_g), linear, differentiable in t."""
-    return jax.vmap(lambda col: jnp.interp(t, target.time, col), in_axes=1, out_axes=1)(target.eta)
-
-
-def weighted_residuals(sim_time, sim_eta, target: Target, offset) -> jax.Array:
-    """The misfit's residuals [m], (n_out + 1, n_g): eta - r inside the window, each gauge
-    scaled by sqrt(w_g / mean w), so that their sum of squares is n_window n_g J (J in m^2)."""
-    rec = interpolate_records(target, sim_time + offset)
-    scale = jnp.sqrt(target.weights / jnp.mean(target.weights))
-    return (sim_eta - rec) * scale[None, :] * target.mask[:, None]
-
-
-def misfit(sim_time, sim_eta, target: Target, offset) -> jax.Array:
-    """J in cm^2 (module docstring): weighted mean square gauge misfit over the window."""
-    r = weighted_residuals(sim_time, sim_eta, target, offset)
-    return jnp.sum(r * r) / (jnp.sum(target.mask) * r.shape[1]) / LOSS_SCALE
-
-
-class BodyTarget(eqx.Module):
-    """A record of the box's bottom: its times (n_b,) and z (n_b,) [m], the mask of the
-    samples inside the window (and the run, for every offset), and the record's noise [m].
-    The residuals are taken at the record's own samples, the simulation interpolated to
-    them: a box record is sparse (e.g. 25 Hz) and the box accelerates, so the record
-    interpolated to the simulation's times would be off by g dt^2 / 8 (2 mm at 25 Hz)."""
-
-    time: jax.Array
-    z: jax.Array
-    mask: jax.Array  # (n_b,) 1 inside the window
-    sigma: float = eqx.field(static=True)
-
-
-def body_residuals(sim_time, sim_z, body: BodyTarget, offset) -> jax.Array:
-    """z(t_j - tau) - z_j [m] at the record's samples inside the window (the record's
-    clock reads t + tau when the simulation's reads t)."""
-    return (jnp.interp(body.time - offset, sim_time, sim_z) - body.z) * body.mask
-
-
-def normalised_residuals(sim_time, obs, target: Target | None, body: BodyTarget | None, offset,
-                         gauge_sigma: float | None) -> jax.Array:
-    """Every residual over its record's noise (dimensionless): the gauges' (weighted as in
-    `weighted_residuals`) over gauge_sigma, then the box's over its sigma."""
-    parts = []
-    if target is not None:
-        parts.append(weighted_residuals(sim_time, obs.eta, target, offset).ravel() / gauge_sigma)
-    if body is not None:
-        parts.append(body_residuals(sim_time, obs.z, body, offset) / body.sigma)
-    return jnp.concatenate(parts)
-
-
-def residual_count(target: Target | None, body: BodyTarget | None) -> int:
-    n = 0
-    if target is not None:
-        n += int(np.asarray(target.mask).sum()) * int(np.count_nonzero(np.asarray(target.weights)))
-    if body is not None:
-        n += int(np.asarray(body.mask).sum())
-    return n
-
-
-def make_body_target(body, sim_time: np.ndarray, window, offset_bounds, sigma: float, flume_height: float,
-                     dtype=jnp.float64) -> BodyTarget:
-    """Check a box record (a `Trajectory`: time, z of the box bottom [m]) against the run
-    and build the BodyTarget; errors name the record and what is wrong."""
-    from .trajectory import Trajectory
-
-    source = str(body) if isinstance(body, (str, os.PathLike)) else "body records"
-    # Trajectory's own checks: finite, 1D, increasing times
-    body = Trajectory.read(body) if isinstance(body, (str, os.PathLike)) else \
-        Trajectory.from_arrays(body.time, body.z, source)
-    t_rec, z_rec = np.asarray(body.time, float), np.asarray(body.z, float)
-    if z_rec.max() > flume_height or z_rec.min() < -0.01:
-        raise RecordError(source, f"box bottom z from {z_rec.min():g} to {z_rec.max():g}: expected metres above the "
-                                  f"flume bottom, 0 to {flume_height:g} m (millimetres? divide by 1000)")
-    if not (isinstance(sigma, (int, float)) and sigma > 0 and math.isfinite(sigma)):
-        raise SceneError("body_noise", sigma, "> 0 m (the box record's noise sigma: it weights the record)")
-    lo_off, hi_off = offset_bounds
-    t0, t1 = (float(sim_time[0]), float(sim_time[-1])) if window is None else map(float, window)
-    # record samples whose simulated times t_j - tau stay inside the run and the window for every offset
-    mask = ((t_rec - hi_off >= max(t0, float(sim_time[0])) - 1e-9)
-            & (t_rec - lo_off <= min(t1, float(sim_time[-1])) + 1e-9))
-    if mask.sum() < 2:
-        raise RecordError(source, f"the box record covers t = {t_rec[0]:g} to {t_rec[-1]:g} s; the window is {t0:g} "
-                                  f"to {t1:g} s: no overlap of two or more output times")
-    return BodyTarget(time=jnp.asarray(t_rec, dtype), z=jnp.asarray(z_rec, dtype), mask=jnp.asarray(mask, dtype),
-                      sigma=float(sigma))
-
-
-def make_target(records, sim_time: np.ndarray, window, offset_bounds, weights=None, dtype=jnp.float64) -> Target:
-    """Check the records against the run and build the Target; errors name what is wrong."""
-    t_rec = np.asarray(records.time, float)
-    lo_off, hi_off = offset_bounds
-    t0, t1 = (float(sim_time[0]), float(sim_time[-1])) if window is None else map(float, window)
-    if not t1 > t0:
-        raise SceneError("window", (t0, t1), "T0 < T1 [s]")
-    # simulated times whose shifted record times stay inside the record for every offset
-    lo = max(t0, float(sim_time[0]), t_rec[0] - lo_off)
-    hi = min(t1, float(sim_time[-1]), t_rec[-1] - hi_off)
-    mask = (sim_time >= lo - 1e-9) & (sim_time <= hi + 1e-9)
-    if hi <= lo or mask.sum() < 2:
-        raise RecordError(records.source or "records",
-                          f"records cover t = {t_rec[0]:g} to {t_rec[-1]:g} s; the window is {t0:g} to {t1:g} s and "
-                          f"the run {sim_time[0]:g} to {sim_time[-1]:g} s (offsets {lo_off:g} to {hi_off:g} s): "
-                          "no overlap of two or more output times")
-    n_g = records.eta.shape[1]
-    w = np.ones(n_g) if weights is None else np.asarray(weights, float)
-    if w.shape != (n_g,) or np.any(w < 0) or not np.any(w > 0) or not np.all(np.isfinite(w)):
-        raise SceneError("weights", list(np.atleast_1d(w)), f"{n_g} non-negative numbers, not all 0")
-    return Target(time=jnp.asarray(t_rec, dtype), eta=jnp.asarray(records.eta, dtype),
-                  weights=jnp.asarray(w, dtype), mask=jnp.asarray(mask, dtype))
 
 
 # ------------------------------------------------------------------------ the fit
@@ -277,12 +161,15 @@ def check_gradient_paths(names, solver: str, plan, scene) -> None:
     if "friction" in names:
         if scene.box is None:
             raise SceneError("param", "friction", "a scene with a box (mu is the box-wall friction)")
-        if plan.box_motion == "prescribed":
+        if plan.box_motion == BoxMotion.PRESCRIBED:
             raise SceneError("param", "friction", "a dynamic box (box_motion = 'prescribed' ignores mu)")
-        if plan.friction_model == "none":
+        if plan.friction_model == FrictionModel.NONE:
             raise SceneError("param", "friction", "a friction model other than 'none'")
-    if "alpha" in names and solver != "sph":
-        raise SceneError("param", "alpha", f"the sph solver (alpha is SPH's artificial viscosity; solver = {solver!r})")
+    for n in names:
+        if n in PARAMS_OF_SOLVERS and n not in planning(solver).FITTED:
+            readers = [s for s in SOLVERS if n in planning(s).FITTED]
+            raise SceneError("param", n, f"the {' or '.join(readers)} solver ({PARAMS_OF_SOLVERS[n]}; "
+                             f"solver = '{solver}')")
 
 
 def calibrate(scene, solver: str, records, params=("friction",), *, start: dict | None = None,
@@ -292,7 +179,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
               checkpoint=True, uncertainty: bool | float = False, gradient: str = "reverse",
               smoothing: float = 0.1, body_records=None, body_noise: float | None = None,
               max_standard_error: dict | None = None, force: bool = False, dry_run: bool = False):
-    """Fit `params` of `scene` run by `solver` to gauge `records` (io.Records); see the
+    """Fit `params` of `scene` run by `solver` to gauge `records` (records.Records); see the
     module docstring. start: {name: initial value} (default: the scene's, offset 0);
     bounds: {name: (lo, hi)} (default BOUNDS); plan: default `plan(scene, solver)`.
     checkpoint: reverse mode's scheme (`simulate.checkpoint_scheme`), or "planned" for
@@ -421,13 +308,13 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         raise SceneError("noise", None, "> 0 m: the records' noise, which the standard errors need (dry run)")
 
     u = {n: to_unbounded(n, jnp.asarray(p0[n], dtype), bounds[n]) for n in names}
-    opt = _optimizer(optimizer, learning_rate)
+    opt = optimiser(optimizer, learning_rate)
     opt_state = opt.init(u)
 
     def half_widths(u):  # [u] the half-width h of each parameter, mapped to the optimiser's space
         return {n: _half_width(n, u[n], bounds[n], smoothing) for n in names}
 
-    evaluate, step = _iteration(opt, loss_u, optimizer, half_widths if gradient == "central" else None)
+    evaluate, step = descent_iteration(opt, loss_u, optimizer, half_widths if gradient == "central" else None)
     history = {"loss": [], **{n: [] for n in names}, **{"grad_" + n: [] for n in names}}
     t0 = _time.perf_counter()
     show = sys.stderr.isatty() if progress is None else progress
@@ -444,7 +331,7 @@ def calibrate(scene, solver: str, records, params=("friction",), *, start: dict 
         for n in names:
             history[n].append(p[n])
             history["grad_" + n].append(g_phys[n])
-        gnorm = float(_tree_norm(grad))
+        gnorm = float(tree_norm(grad))
         if it == 0:
             g0 = gnorm
             for n in names:
@@ -498,49 +385,6 @@ def identifiability(scene, solver: str, records, params=("friction",), **kw) -> 
     return calibrate(scene, solver, records, params, dry_run=True, **kw)
 
 
-def standard_errors(residuals, p: dict, target: Target | int, noise: float | None = None,
-                    widths: dict | None = None) -> tuple[dict, float]:
-    """Gauss-Newton (Cramer-Rao) standard errors of fitted parameters p {name: value}:
-    Cov = sigma^2 (A^T A)^-1, A = d r / d p the Jacobian of the residuals r(p) (metres,
-    `weighted_residuals`) at p, by forward mode (one pass per parameter). sigma: the
-    records' noise [m]; None: the residual RMS with n - n_p degrees of freedom (n the
-    residuals inside the window; `target` may be that count). widths: {name: h} to take A by central differences of
-    half-width h instead (the Jacobian of the box-filtered residuals). Returns
-    ({name: sigma_name}, sigma). A parameter the records do not depend on has an infinite
-    error."""
-    r = jax.jit(residuals)  # one compile for every call below (unjitted, a run would go op by op)
-    if widths is None:
-        jac = jax.jit(jax.jacfwd(residuals))(p)
-    else:
-        jac = {n: (r({**p, n: p[n] + h}) - r({**p, n: p[n] - h})) / (2 * h) for n, h in widths.items()}
-    names = list(p)
-    a = np.stack([np.asarray(jac[n], float).ravel() for n in names], axis=1)
-    n_res = target if isinstance(target, int) else residual_count(target, None)
-    if noise is None:
-        res = np.asarray(r(p), float).ravel()
-        noise = float(np.sqrt(np.sum(res**2) / max(n_res - len(names), 1)))
-    return dict(zip(names, _errors_from_jacobian(a, noise), strict=True)), noise
-
-
-def _errors_from_jacobian(a: np.ndarray, noise: float) -> list[float]:
-    """sqrt(diag(sigma^2 (A^T A)^-1)); inf for a parameter the residuals do not depend on
-    (a zero column) and for all where A^T A is singular (parameters that trade off exactly)."""
-    fisher = a.T @ a
-    if np.any(np.diag(fisher) == 0.0) or np.linalg.cond(fisher) > 1e14:
-        zero = np.diag(fisher) == 0.0
-        if not zero.all() and np.linalg.cond(fisher[np.ix_(~zero, ~zero)]) <= 1e14:
-            sub = _errors_from_jacobian(a[:, ~zero], noise)
-            it = iter(sub)
-            return [math.inf if z else next(it) for z in zero]
-        return [math.inf] * a.shape[1]
-    cov = noise**2 * np.linalg.inv(fisher)
-    return [float(np.sqrt(max(cov[i, i], 0.0))) for i in range(a.shape[1])]
-
-
-def _tree_norm(tree) -> jax.Array:
-    return jnp.sqrt(sum(jnp.sum(jnp.square(a)) for a in jax.tree_util.tree_leaves(tree)))
-
-
 def _physical_gradient(u, grad, names, bounds) -> dict:
     """dJ/dp = dJ/du / (dp/du)."""
     out = {}
@@ -548,92 +392,6 @@ def _physical_gradient(u, grad, names, bounds) -> dict:
         dpdu = jax.grad(lambda v, n=n: to_physical(n, v, bounds[n]))(u[n])
         out[n] = float(grad[n] / dpdu)
     return out
-
-
-def _optimizer(optimizer, learning_rate):
-    if optimizer == "adam":
-        return optax.adam(learning_rate)
-    if optimizer == "lbfgs":
-        return optax.scale_by_lbfgs()  # the direction; the step length from _backtrack
-    if isinstance(optimizer, optax.GradientTransformation):
-        return optimizer
-    raise SceneError("optimizer", optimizer, "'adam', 'lbfgs' or an optax GradientTransformation")
-
-
-FIRST_STEP = 0.5  # [u] length of L-BFGS's first step, before it has curvature pairs
-ARMIJO, BACKTRACKS = 1e-4, 8
-
-
-def _iteration(opt, loss_u, optimizer, half_widths=None):
-    """(evaluate(u) -> (J, dJ/du, observations), step(u, state, J, g, it) -> (u, state,
-    the new u's evaluation if the step made it, else None)).
-
-    half_widths: None for reverse mode, else u -> {name: h_u}: J and dJ/du are those of
-    the box-filtered misfit (`_central`; no observations), every trial an evaluation.
-
-    L-BFGS: optax's `scale_by_lbfgs` gives the direction d; the step u + s d is found by
-    Armijo backtracking on the host (s = 1, 1/2, ...). Every trial is evaluated with its
-    gradient, and the accepted one starts the next iteration: one compiled program for
-    the whole fit. (Forward-only trials cost the accepted point's gradient on top, and a
-    second compile: the coarse twin's 2-halving step took 45 s that way, 17 s of it the
-    forward run's compile, against 25 s with gradients.) After
-    BACKTRACKS halvings without a decrease, step returns u = None (the fit stops with
-    "line_search": the direction, from a gradient that is not J's trend, e.g. SPH past its
-    predictability horizon, lowers J at no step length). (optax's
-    `lbfgs` with its zoom line search traces the whole simulation and its gradient into
-    the search loop: its update had not compiled after 3.5 min for a 180-step coarse grid
-    run, against 60 s for the gradient alone.) Other optimisers: their own update."""
-    value_only = jax.jit(lambda u: loss_u(u)[0])
-    update = jax.jit(opt.update)
-    if half_widths is None:
-        vg = jax.jit(jax.value_and_grad(loss_u, has_aux=True))
-
-        def evaluate(u):
-            (value, obs), grad = vg(u)
-            return value, grad, obs
-    else:
-        def evaluate(u):
-            return (*_central(value_only, u, half_widths(u)), None)
-
-    if optimizer != "lbfgs":
-        def step(u, state, value, grad, it):
-            updates, state = update(grad, state, u)
-            return optax.apply_updates(u, updates), state, None
-
-        return evaluate, step
-
-    def step(u, state, value, grad, it):
-        d, state = update(grad, state, u)
-        d = jax.tree_util.tree_map(lambda a: -a, d)
-        if it == 0:  # no curvature yet: a step of FIRST_STEP along -g
-            scale = FIRST_STEP / max(float(_tree_norm(d)), 1e-30)
-            d = jax.tree_util.tree_map(lambda a: a * scale, d)
-        slope = float(sum(jnp.vdot(grad[k], d[k]) for k in d))
-        if not slope < 0:  # not a descent direction: fall back to the gradient
-            d = jax.tree_util.tree_map(lambda g: -g * FIRST_STEP / max(float(_tree_norm(grad)), 1e-30), grad)
-            slope = float(sum(jnp.vdot(grad[k], d[k]) for k in d))
-        s = 1.0
-        for k in range(BACKTRACKS):
-            trial = jax.tree_util.tree_map(lambda a, b, s=s: a + s * b, u, d)
-            known = evaluate(trial)
-            v = float(known[0])
-            if np.isfinite(v) and v <= float(value) + ARMIJO * s * slope:
-                return trial, state, known
-            s *= 0.5
-        return None, state, None
-
-    return evaluate, step
-
-
-def _central(value_only, u, widths):
-    """(J_h, dJ_h/du) from 2 runs a parameter: the central difference is the exact
-    derivative of the box-filtered J; the mean of the runs is J_h to O(h^2)."""
-    values, grad = [], {}
-    for n, h in widths.items():
-        plus, minus = (value_only({**u, n: u[n] + s * h}) for s in (1.0, -1.0))
-        grad[n] = (plus - minus) / (2 * h)
-        values += [plus, minus]
-    return sum(values) / len(values), grad
 
 
 def _half_width(name, u, bounds, smoothing) -> jax.Array:

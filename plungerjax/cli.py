@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import dataclasses
+import logging
 import sys
 from pathlib import Path
 
+from .choices import BoxMotion
 from .errors import PlungerError, ResultsExist, SceneError, SolverNotAvailable
 from .plan import PRESETS, SOLVERS, SWITCH_CHOICES
+from .solver import planning
 
 DEFAULT_CASE = "L10H10P3"
 
@@ -83,8 +85,9 @@ def cmd_run(args) -> int:
         trajectory = None
         table = args.trajectory or scene.run.trajectory  # the flag wins over the scene file's [run]
         if table:
-            if args.solver not in ("sph", "rans"):
-                raise SceneError("--trajectory", table, "only with --solver sph or rans")
+            followers = [n for n in SOLVERS if BoxMotion.PRESCRIBED in planning(n).BOX_MOTIONS]
+            if args.solver not in followers:
+                raise SceneError("--trajectory", table, f"only with --solver {' or '.join(followers)}")
             from .trajectory import Trajectory
 
             trajectory = Trajectory.read(table)
@@ -192,8 +195,8 @@ def _checkpoint_arg(value: str):
 
 def cmd_calibrate(args) -> int:
     from .calibrate import calibrate, write_calibration
-    from .io import read_records
     from .plan import plan
+    from .records import read_records
     from .scenefile import load
 
     scene = load(args.case)
@@ -358,7 +361,7 @@ def parser() -> argparse.ArgumentParser:
 
     w = sub.add_parser("sweep", help="run a sweep of one case as one vmapped computation")
     w.add_argument("case", nargs="?", default=DEFAULT_CASE, help=case_help)
-    w.add_argument("--solver", choices=("rans", "sph"), default="rans")
+    w.add_argument("--solver", choices=SOLVERS, default="rans")
     w.add_argument("--drop-height", metavar="SPEC", help="initial box bottom above the SWL [m]: START:STOP:COUNT or a,b,c")
     w.add_argument("--mu", metavar="SPEC", help="box friction coefficient values")
     w.add_argument("--alpha", metavar="SPEC", help="SPH artificial viscosity values")

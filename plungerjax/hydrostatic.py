@@ -14,9 +14,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .body import BodyModel, BodyState, FluidForce, body_init, body_step, still_water_forces
+from .body import BodyModel, BodyState, body_init, body_step, still_water_forces
+from .choices import BoxMotion
 from .errors import SceneError
-from .protocol import Guard, Observation
+from .protocol import FluidForce, Guard, Observation, Stage, run_stages
 from .rans import plan as grid_plan
 
 
@@ -29,7 +30,13 @@ class HydrostaticState(eqx.Module):
 class HydrostaticSolver:
     name = "hydrostatic"
 
-    def __init__(self, scene, plan):
+    member_inputs = None
+
+    def __init__(self, scene, plan, trajectory=None, members=()):
+        """trajectory: refused (its box falls under the still-water forces); members: a
+        sweep's scenes (their parameters suffice)."""
+        if trajectory is not None:
+            raise SceneError("trajectory", "a table", "none: the hydrostatic solver computes its box's fall")
         if scene.box is None:
             raise SceneError("box", None, "a box (the hydrostatic solver models only the box)")
         self.scene, self.plan = scene, plan
@@ -42,12 +49,20 @@ class HydrostaticSolver:
         zero = jnp.zeros_like(fz)
         return FluidForce(fz0=fz, fz1=zero, fx0=fx, fx1=zero, fx_hydro=fx)
 
-    def init(self, params) -> HydrostaticState:
+    def init(self, params, member=None) -> HydrostaticState:
         dt = self.plan.dtype
         body = body_init(params.depth + params.start, dt)
         return HydrostaticState(t=jnp.zeros((), dt), body=body, forces=jnp.zeros(4, dt))
 
+    @property
+    def stages(self) -> tuple[Stage, ...]:
+        return (Stage("body", self.move_body),)
+
     def step(self, state: HydrostaticState, params) -> HydrostaticState:
+        return run_stages(self.stages, state, params)
+
+    def move_body(self, state: HydrostaticState, params) -> HydrostaticState:
+        """Dynamic equilibrium (body.py) under the still-water forces at the box's depth."""
         t_new = state.t + self.plan.dt
         body, f = body_step(state.body, self._force(state.body.z, params), params, self.model,
                             self.plan.dt, t_new)
@@ -72,6 +87,9 @@ class Planning:
     """The still-water reference is planned as the grid is (domain, cells, dt: rans/plan.py);
     it has no enclosed air to keep or vent."""
 
+    TITLE = "hydrostatic reference"
+    BOX_MOTIONS = (BoxMotion.DYNAMIC,)  # the still-water forces at the box's own depth
+    FITTED = ("friction",)
     domain_length = staticmethod(grid_plan.domain_length)
     discretise = staticmethod(grid_plan.discretise)
     describe = staticmethod(grid_plan.describe)

@@ -58,7 +58,22 @@ import json
 import math
 from dataclasses import dataclass
 
-from .choices import PRESETS, SOLVERS, SWITCH_CHOICES, check_switch  # noqa: F401  (the plan's names)
+from .choices import (  # noqa: F401
+    PRESETS,
+    SOLVERS,
+    SWITCH_CHOICES,
+    SWITCHES,
+    Air,
+    Bottom,
+    BoxMotion,
+    FrictionModel,
+    Kernel,
+    Outlet,
+    SolverName,
+    Turbulence,
+    check_switch,
+    typed_switch,
+)
 from .errors import SceneError
 from .scene import T_END_MAX, G, Scene
 from .solver import planning
@@ -98,7 +113,7 @@ class Plan:
     dt_scale:        the multiple of the bounds' dt this plan was made with (plan switch).
     """
 
-    solver: str
+    solver: SolverName
     resolution: str
     precision: str
     length: float
@@ -118,15 +133,24 @@ class Plan:
     chunk_outputs: int
     u_max: float
     stop_length: float
-    friction_model: str = "excess"
-    turbulence: str = "k-epsilon"
-    bottom: str = "free-slip"
-    air: str = "kept"
-    outlet: str = "radiation"
-    sph_kernel: str = "johnson"
+    friction_model: FrictionModel = FrictionModel.EXCESS
+    turbulence: Turbulence = Turbulence.K_EPSILON
+    bottom: Bottom = Bottom.FREE_SLIP
+    air: Air = Air.KEPT
+    outlet: Outlet = Outlet.RADIATION
+    sph_kernel: Kernel = Kernel.JOHNSON
     density_diffusion: float = 0.0
-    box_motion: str = "dynamic"
+    box_motion: BoxMotion = BoxMotion.DYNAMIC
     dt_scale: float = 1.0
+
+    def __post_init__(self):  # the solver and the switches as their enumerations, however given (a file's strings)
+        if self.solver not in SOLVERS:
+            raise SceneError("solver", self.solver, f"one of {', '.join(SOLVERS)}")
+        object.__setattr__(self, "solver", SolverName(self.solver))
+        for key, choices in SWITCHES.items():
+            if choices is not None:
+                check_switch(key, getattr(self, key))
+                object.__setattr__(self, key, typed_switch(key, getattr(self, key)))
 
     @property
     def t_end(self) -> float:
@@ -265,6 +289,9 @@ def plan(
         check_switch(key, value)
         fields[key] = value
     how.check_switches(fields)
+    if fields.get("box_motion", BoxMotion.DYNAMIC) not in how.BOX_MOTIONS:
+        raise SceneError("box_motion", fields["box_motion"], f"one of {', '.join(how.BOX_MOTIONS)} for the {solver} "
+                         "solver")
     if not 0 <= fields["density_diffusion"] <= 1:
         raise SceneError("density_diffusion", fields["density_diffusion"], "[0, 1] (delta-SPH; 0.1 typical)")
     if not 1 <= fields["chunk_outputs"]:

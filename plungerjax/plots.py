@@ -13,8 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .choices import SOLVERS
 from .io import snapshot_index as _snapshot_index
 from .paper import PAPER
+from .solver import planning
 
 
 def plot_result(result, path=None, *, ax=None):
@@ -158,8 +160,9 @@ def plot_sweep(sweeps, path=None, *, ax=None):
 # Each takes the results of one case from one or more solvers (grid and SPH overlaid or
 # side by side) and writes one PNG. `paper_figures` writes the whole set for a case.
 
-MODEL_NAMES = {"rans": "RANS/VOF (grid)", "sph": "SPH"}
-MODEL_STYLE = {"rans": dict(color="tab:blue", ls="-"), "sph": dict(color="tab:orange", ls="--")}
+MODEL_NAMES = {name: planning(name).TITLE for name in SOLVERS}
+MODEL_STYLE = dict(zip(SOLVERS, (dict(color="tab:blue", ls="-"), dict(color="tab:orange", ls="--"),
+                                 dict(color="tab:green", ls=":"))))  # in the registry's order
 FLOW_TIMES = (0.2, 0.4, 0.6, 0.8)  # [s] the paper's pressure/velocity and turbulence figures
 SURFACE_TIME = 0.32  # [s] the paper's free-surface snapshots (Figs. 2a, 6a, 10a)
 FLOW_WINDOW = 0.6  # [m] the figures show the flume up to this distance from the end wall
@@ -190,7 +193,7 @@ def _pyplot():
 def resolution_text(plan) -> str:
     """The spacing a run used, in words a reader cannot take for the paper's result:
     'paper grid (dx 5 mm, dz 2.5 mm)', 'coarse particles (dp 8 mm)'."""
-    if plan.solver == "sph":
+    if plan.dp:  # particles (a grid plans dp = 0)
         return f"{plan.resolution} particles (dp {plan.dp * 1e3:.3g} mm)"
     if plan.dx:
         return f"{plan.resolution} grid (dx {plan.dx * 1e3:.3g} mm, dz {plan.dz * 1e3:.3g} mm)"
@@ -474,7 +477,7 @@ def paper_figures(results, out, animation: bool = True) -> list[Path]:
     and the animation (when the runs carry frames). Returns the paths written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = sorted(results, key=lambda r: (r.solver != "rans", r.solver))
+    results = sorted(results, key=lambda r: SOLVERS.index(r.solver))
     names = {r.scene.name for r in results}
     if len(names) != 1:
         raise ValueError(f"paper_figures: results of one case expected, got {sorted(names)}")

@@ -164,15 +164,6 @@ def with_densities(scenes: list, values: dict) -> list:
             for i, s in enumerate(scenes)]
 
 
-def _member_layouts(values: dict) -> tuple[list, np.ndarray]:
-    """The distinct geometries (as member indices) and each member's index into them:
-    SPH builds one particle layout per distinct geometry."""
-    n = len(next(iter(values.values())))
-    keys = [tuple(_geometry(values, i).values()) for i in range(n)]
-    distinct = list(dict.fromkeys(keys))
-    return [keys.index(k) for k in distinct], np.array([distinct.index(k) for k in keys])
-
-
 def member_params(base: Params, values: dict, dtype) -> Params:
     """`base` broadcast to (n,) with the swept parameters replaced."""
     n = len(next(iter(values.values())))
@@ -222,16 +213,16 @@ def _one_by_one(f, in_axes=0):
     return g
 
 
-def _run_batch(solver, params, plan, sharding, bar, t_done: float, strategy: str = "vmap", layouts=None):
+def _run_batch(solver, params, plan, sharding, bar, t_done: float, strategy: str = "vmap", inputs=None):
     """One batch in chunks of time, the members vmapped (or, strategy "loop", one after
     another through the same compiled chunk); returns (obs with a leading member axis,
-    {member: reason it stopped}). layouts: SPH's per-member particle layouts."""
+    {member: reason it stopped}). inputs: the batch's rows of the solver's member_inputs."""
     limits = guard_limits(solver, _take(params, 0))
     params = _place(params, sharding)
     batched = _vectorized if strategy == "vmap" else _one_by_one
     init = batched(solver.init)
     recorded = batched(lambda s, p: record(solver, s, p))
-    state = init(params) if layouts is None else init(params, _place(layouts, sharding))
+    state = init(params) if inputs is None else init(params, _place(inputs, sharding))
     first_obs, first_guard = recorded(state, params)
     parts, guards = [jax.tree_util.tree_map(lambda a: np.asarray(a)[:, None], first_obs)], [first_guard]
     chunk = batched(chunk_program(solver, plan.chunk_outputs, plan.steps_per_output), in_axes=(0, 0, None))
@@ -295,21 +286,7 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
         plan = make_plan(env, solver, resolution=resolution, precision=precision, t_end=t_end, **switches)
     if plan.precision == "float64" and not jax.config.jax_enable_x64:
         jax.config.update("jax_enable_x64", True)
-    layouts = None
-    if solver == "sph":
-        firsts, which = _member_layouts(values)
-        sol = get_solver(solver, env, plan, members=[scenes[i] for i in firsts])
-        layouts = _take(sol.layouts, which)
-    else:
-        if solver == "rans" and "length" in values:  # each member's box front on a cell face
-            from .rans.plan import box_on_faces
-
-            for i, length in enumerate(np.asarray(values["length"], float)):
-                try:
-                    box_on_faces(float(length), plan.dx, field="length")
-                except SceneError as e:
-                    raise SceneError(f"sweep member {i}: length", e.value, e.allowed) from None
-        sol = get_solver(solver, env, plan)
+    sol = get_solver(solver, env, plan, members=scenes)  # checks the members, prepares their inputs
     base = (scene.params() if base_params is None else base_params).astype(plan.dtype)
     params = member_params(base, values, plan.dtype)
     n_dev = len(jax.devices()) if n_devices is None else int(n_devices)
@@ -331,7 +308,7 @@ def sweep(scene, solver: str = "rans", *, mode: str = "product", plan=None, reso
             sharding = _sharding(n_dev) if len(idx_run) % n_dev == 0 and n_dev > 1 else None
             used = max(used, n_dev if sharding is not None else 1)
             obs, bad = _run_batch(sol, _take(params, idx_run), plan, sharding if strategy == "vmap" else None, bar,
-                                  b * plan.t_end, strategy, None if layouts is None else _take(layouts, idx_run))
+                                  b * plan.t_end, strategy, _take(sol.member_inputs, idx_run))
             obs_parts.append(_take(obs, slice(0, len(idx))))
             failed.update({lo + i: why for i, why in bad.items() if i < len(idx)})
             if failed and on_failure == "raise":

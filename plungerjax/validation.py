@@ -441,7 +441,7 @@ def sph_still_water(resolution="coarse", precision="float64", t_end=1.0, depth=0
     p = np.asarray(pressure(state.rho, solver.k.B))
     low = (z < z.min() + 0.5 * plan.dp) & (x > 2 * plan.h) & (x < plan.length - 2 * plan.h)
     exact = 1000.0 * G * (depth - z[low])
-    _, r = jax.jit(solver.rates)(state, params)  # one program, not ~80 small ones op by op
+    r = jax.jit(lambda s, q: solver.pair_sums(solver.refresh(s), q).r)(state, params)  # one program, not ~80 op by op
     bottom = np.asarray(state.bz) < 0
     load = -float(np.sum(np.asarray(r.fz)[bottom]))
     return {"mean_speed": float(speed.mean() / np.sqrt(G * depth)),

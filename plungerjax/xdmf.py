@@ -52,7 +52,7 @@ def write_xdmf(path) -> Path | None:
         plan = json.loads(f.attrs["plan"])
         times = f["fields/time"][()]
         shapes = {k: (f[f"fields/{k}"].shape, f[f"fields/{k}"].dtype.itemsize) for k in f["fields"]}
-    particles = plan["solver"] == "sph" and {"x", "z"} <= set(shapes)
+    particles = {"x", "z"} <= set(shapes)  # particle positions (a grid's fields sit on "corners")
     if not (particles or "corners" in shapes):  # fields on no mesh (the hydrostatic solver's)
         return None
     name = path.name

@@ -132,3 +132,94 @@ def test_each_solver_plans_its_own_discretisation(name):
     tree = ast.parse((PACKAGE / "plan.py").read_text())
     names = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and n.value in SOLVERS}
     assert names <= {"rans"}, names  # "rans" only as plan()'s default solver
+
+
+def _compares(tree):
+    """(left, [comparators]) of every comparison in a module's syntax tree."""
+    return [(n.left, n.comparators) for n in ast.walk(tree) if isinstance(n, ast.Compare)]
+
+
+def _strings(node) -> set:
+    """The string constants a comparison side holds (itself, or a tuple/list/set of them)."""
+    items = node.elts if isinstance(node, (ast.Tuple, ast.List, ast.Set)) else [node]
+    return {e.value for e in items if isinstance(e, ast.Constant) and isinstance(e.value, str)}
+
+
+def package_modules(*, but=()):
+    return [(p.relative_to(PACKAGE).as_posix(), ast.parse(p.read_text())) for p in sorted(PACKAGE.rglob("*.py"))
+            if p.relative_to(PACKAGE).as_posix() not in but]
+
+
+def test_no_module_but_the_registry_branches_on_a_solvers_name():
+    """What differs between solvers is asked of the solver or its planning (member inputs,
+    the parameters it fits, the box motions it honours, its figure title), never decided by
+    comparing its name: the registry (solver.py) alone maps names to classes."""
+    found = []
+    for rel, tree in package_modules(but=("solver.py", "choices.py")):
+        for left, rights in _compares(tree):
+            if (_strings(left) | set().union(*map(_strings, rights))) & set(SOLVERS):
+                found.append(f"{rel}:{left.lineno}")
+    assert not found, found
+    toy = ast.parse("if solver == 'sph':\n    pass\nif p.solver in ('rans', 'x'):\n    pass")
+    assert len([c for c in _compares(toy) if set().union(*map(_strings, c[1])) & set(SOLVERS)]) == 2  # can fail
+
+
+def test_switches_are_compared_as_their_enumerations():
+    """A plan's switches are members of choices.py's enumerations, whatever wrote the plan
+    (a scene, a file's strings), and the package compares them with the members, never
+    with a string literal."""
+    from plungerjax.choices import SWITCHES, SolverName
+    from plungerjax.plan import Plan
+
+    attrs = set(SWITCHES) | {"motion", "solver"}
+    found = []
+    for rel, tree in package_modules(but=("choices.py",)):
+        for left, rights in _compares(tree):
+            sides = [left, *rights]
+            if any(isinstance(s, ast.Attribute) and s.attr in attrs for s in sides) and set().union(
+                    *map(_strings, sides)):
+                found.append(f"{rel}:{left.lineno}")
+    assert not found, found
+    scene = pj.from_name("L10H10P3", resolution="coarse", t_end=0.05)
+    plan = pj.plan(scene, "rans", bottom="smooth-wall")
+    again = Plan.from_dict(json_round_trip(plan.to_dict()))
+    for p in (plan, again):
+        assert type(p.solver) is SolverName
+        for key, enum in SWITCHES.items():
+            if enum is not None:
+                assert type(getattr(p, key)) is enum, key
+    assert again == plan and again.bottom == "smooth-wall" and f"{again.bottom}" == "smooth-wall"
+
+
+def json_round_trip(d):
+    import json
+
+    return json.loads(json.dumps(d))
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_a_step_is_its_named_stages(name):
+    """`step` runs the solver's `stages` through protocol.run_stages, each under its named
+    scope: the stages run one by one give the step's state bit for bit, and the lowered
+    step names each stage (profiles and benchmarks/grid_speed.py, sph_speed.py read them)."""
+    import jax
+    import numpy as np
+
+    from plungerjax.protocol import Stage
+
+    scene = pj.from_name("L10H10P3", resolution="coarse", t_end=0.05)
+    plan = pj.plan(scene, name)
+    solver = get_solver(name, scene, plan)
+    params = scene.params().astype(plan.dtype)
+    state = solver.init(params)
+    assert solver.stages and all(isinstance(s, Stage) for s in solver.stages)
+    assert len({s.name for s in solver.stages}) == len(solver.stages)
+    work = state
+    for stage in solver.stages:
+        work = jax.jit(stage.run)(work, params)
+    whole = jax.jit(solver.step)(state, params)
+    for a, b in zip(jax.tree_util.tree_leaves(work), jax.tree_util.tree_leaves(whole), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    text = jax.jit(solver.step).lower(state, params).as_text(debug_info=True)
+    for stage in solver.stages:
+        assert f"/{stage.name}/" in text, stage.name

@@ -7,7 +7,8 @@ from conftest import read_reference_table
 from jax import lax
 
 import plungerjax as pj
-from plungerjax.body import BodyModel, FluidForce, body_init, body_step, box_mass, ramp, still_water_forces
+from plungerjax.body import BodyModel, body_init, body_step, box_mass, ramp, still_water_forces
+from plungerjax.protocol import FluidForce
 from plungerjax.scene import G
 
 MODEL = BodyModel(height=0.10, stop_length=0.0025, friction_model="excess")

@@ -13,14 +13,13 @@ from plungerjax.calibrate import (
     BOUNDS,
     calibrate,
     canonical_params,
-    make_target,
-    misfit,
     to_physical,
     to_unbounded,
     write_calibration,
 )
 from plungerjax.errors import RecordError, SceneError
-from plungerjax.io import Records
+from plungerjax.misfit import make_target, misfit
+from plungerjax.records import Records
 from plungerjax.scene import Column
 
 
@@ -59,7 +58,7 @@ def test_misfit_recovers_a_known_clock_offset_gradient():
 def test_central_difference_is_the_derivative_of_the_box_filtered_misfit():
     """gradient="central": (J(u + h) - J(u - h)) / 2h is exactly d/du of the filtered
     J_h(u) = (1/2h) int J over [u - h, u + h]; the mean of the two values is J_h to O(h^2)."""
-    from plungerjax.calibrate import _central
+    from plungerjax.descent import central_difference as _central
 
     h, a = 0.2, 0.3
 
@@ -77,7 +76,7 @@ def test_central_difference_is_the_derivative_of_the_box_filtered_misfit():
 def test_standard_errors_of_a_linear_fit_are_the_textbook_ones():
     """Residuals linear in the parameters, r = a k + b - y: sigma^2 (A^T A)^-1 with sigma
     the residual RMS over n - 2 degrees of freedom (noise=None), by both Jacobians."""
-    from plungerjax.calibrate import Target, standard_errors
+    from plungerjax.misfit import Target, standard_errors
 
     t = jnp.linspace(0.0, 1.0, 11)
     y = 2.0 * t + 1.0 + 0.01 * jnp.cos(7.0 * t)

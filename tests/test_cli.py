@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from plungerjax.cli import main
-from plungerjax.io import read_records, read_result
+from plungerjax.io import read_result
+from plungerjax.records import read_records
 from plungerjax.scenefile import read_scene_file
 
 

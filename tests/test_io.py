@@ -6,7 +6,8 @@ import pytest
 
 import plungerjax as pj
 from plungerjax.errors import RecordError
-from plungerjax.io import atomic_path, read_records, read_result, write_gauges_csv, write_result
+from plungerjax.io import atomic_path, read_result, write_gauges_csv, write_result
+from plungerjax.records import read_records
 
 
 @pytest.fixture(scope="module")

@@ -15,9 +15,13 @@ from __future__ import annotations
 
 import math
 
+from ..choices import BoxMotion
 from ..errors import SceneError
 from ..scene import NU_WATER
 
+TITLE = "RANS/VOF (grid)"  # the model's name in figures
+BOX_MOTIONS = (BoxMotion.DYNAMIC, BoxMotion.PRESCRIBED)  # the grid's box follows a trajectory too
+FITTED = ("friction",)  # the parameters calibrate may fit: those with a path to the gauges
 CFL_GRID = 0.5
 NX_MULTIPLE, NZ_MULTIPLE = 8, 16  # cell counts rounded up so multigrid can coarsen
 BOX_FACE_TOLERANCE = 1e-6  # of a cell: L / dx this close to a whole number is whole

@@ -1,19 +1,23 @@
 r"""The grid solver: one step of the RANS/VOF model on a MAC grid (Lin & Liu 1998).
 
-Order of one step (each piece a named scope, so profiles show it):
+One step is its `stages` in order (protocol.run_stages: each a named scope, so profiles
+and benchmarks/grid_speed.py show it):
 
-1. `turbulence`: k and eps advanced, viscous and Reynolds stresses, turbulence.py.
-2. `momentum`: the predictor u* = u + dt [-(u.grad)u + div(sigma) + g], momentum.py;
+1. `geometry`: the box at this member's size, its cut cells (V, Ax, Az) at Z, box.py.
+2. `turbulence`: k and eps advanced, viscous and Reynolds stresses, turbulence.py.
+3. `connectivity`: the pressure cells (water, and air the water has closed off) of the
+   step's predicted geometry: the flood fill of freesurface.py.
+4. `momentum`: the predictor u* = u + dt [-(u.grad)u + div(sigma) + g], momentum.py;
    the outlet face from the radiation condition.
-3. `pressure`: -div(A grad phi) = -div(A u*) - dV/dt in the water (p = rho phi / dt = 0
+5. `pressure`: -div(A grad phi) = -div(A u*) - dV/dt in the water (p = rho phi / dt = 0
    at the interface, ghost fluid), multigrid-preconditioned CG warm-started, pressure.py
    and freesurface.py. With the box, implicit coupling (docs/design.md, choice 2): the box's
    mean velocity over the step, W' (staggered, body.py), sets dV/dt, so phi = phi0 + W' phi1 (two
    solves), the force on the box is affine in W', and body.py solves for W'; a third,
    warm-started solve then uses the exact open-volume change of the step (box.py), so
-   the water volume is conserved exactly even when the box bottom crosses a face.
-4. `correction`: u = u* - grad phi; velocities extended into the air; box faces set.
-5. `vof`: F advected by the new velocities (PLIC, Weymouth-Yue split, order alternating
+   the water volume is conserved exactly even when the box bottom crosses a face. Then the
+   correction u = u* - grad phi; velocities extended into the air; box faces set.
+6. `vof`: F advected by the new velocities (PLIC, Weymouth-Yue split, order alternating
    every step) from the open volumes before the step to those after it, vof.py.
 
 Continuity (Eq. 1) holds in every water cell to the CG tolerance; the VOF scheme then
@@ -22,22 +26,25 @@ conserves the water volume to that tolerance.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ..body import (BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_step,
-                    still_water_forces)
+from ..body import BodyModel, BodyState, body_init, body_step, prescribed_step, still_water_forces
+from ..choices import Air, Bottom, BoxMotion, Outlet, Turbulence
 from ..errors import SceneError
 from ..gauges import eta_at
+from ..protocol import FluidForce, Guard, Observation, Stage, run_stages
 from ..scene import NU_WATER, RHO_WATER, G
-from ..protocol import Guard, Observation
 from ..waves import solitary_celerity, solitary_surface
 from . import freesurface as fs
 from . import turbulence as turb
 from .box import BoxGrid
 from .initial import solitary_velocity
 from .momentum import advection, bed_drag
+from .plan import box_on_faces
 from .pressure import build_hierarchy, solve
 from .turbulence import Coefficients
 from .vof import advect, fractions_below, merge_slivers, smoothstep
@@ -69,13 +76,40 @@ K0 = 1e-5  # [m^2 s^-2] seed turbulence: u' ~ 3 mm/s
 EPS0 = 1e-4  # [m^2 s^-3]: time scale k/eps = 0.1 s, nu_t = 0.09 nu at the start
 
 
+class StepWork(NamedTuple):
+    """What one step's stages hand on (a pytree: a stage jits alone): the state at the
+    step's start and the geometry, then each stage's results (None until computed)."""
+
+    s: RansState
+    geometry: tuple
+    k: jax.Array | None = None
+    eps: jax.Array | None = None
+    fx: jax.Array | None = None
+    fz: jax.Array | None = None
+    predicted: tuple | None = None
+    u: jax.Array | None = None
+    w: jax.Array | None = None
+    phi: jax.Array | None = None
+    phi1: jax.Array | None = None
+    its: jax.Array | None = None
+    body: BodyState | None = None
+    forces: jax.Array | None = None
+    V_new: jax.Array | None = None
+
+
 class RansSolver:
     name = "rans"
 
-    def __init__(self, scene, plan, trajectory=None):
+    member_inputs = None  # a member's state at t = 0 needs only its parameters
+
+    def __init__(self, scene, plan, trajectory=None, members=()):
         """trajectory (trajectory.Trajectory): the box's motion when plan.box_motion is
-        "prescribed" (the box then follows it; the fluid force is still computed)."""
-        self.turbulent = plan.turbulence == "k-epsilon"
+        "prescribed" (the box then follows it; the fluid force is still computed).
+        members: a sweep's member scenes, each box front on a cell face (rans/plan.py)."""
+        for i, m in enumerate(members):
+            if m.box is not None:
+                box_on_faces(m.box.length, plan.dx, field=f"sweep member {i}: length")
+        self.turbulent = plan.turbulence == Turbulence.K_EPSILON
         self.coefficients = Coefficients()
         self.scene, self.plan = scene, plan
         self.nx, self.nz, self.dx, self.dz = plan.nx, plan.nz, plan.dx, plan.dz
@@ -91,7 +125,7 @@ class RansSolver:
             self.box = BoxGrid(b.length, b.height, self.nx, self.nz, self.dx, self.dz, dt)
             self.body_model = BodyModel(height=b.height, stop_length=plan.stop_length,
                                         friction_model=plan.friction_model, flume_width=scene.flume.width)
-        self.prescribed = scene.box is not None and plan.box_motion == "prescribed"
+        self.prescribed = scene.box is not None and plan.box_motion == BoxMotion.PRESCRIBED
         if self.prescribed and trajectory is None:
             raise SceneError("trajectory", None, "a time,z table (CSV or results file) for box_motion = 'prescribed'")
         self.trajectory = trajectory
@@ -119,7 +153,7 @@ class RansSolver:
         return (lambda x: solitary_surface(x, sol.amplitude, params.depth, sol.crest_x),
                 solitary_celerity(sol.amplitude, params.depth))
 
-    def init(self, params) -> RansState:
+    def init(self, params, member=None) -> RansState:
         dt = self.plan.dtype
         if self.box is not None:
             Z0 = self.trajectory.at(jnp.zeros(()))[0] if self.prescribed else params.depth + params.start
@@ -164,7 +198,7 @@ class RansSolver:
 
         With the outlet open, the outlet face velocity is whatever `radiate` set."""
         u = u.at[0].set(0.0)
-        if self.plan.outlet == "wall":
+        if self.plan.outlet == Outlet.WALL:
             u = u.at[-1].set(0.0)
         w = w.at[:, 0].set(0.0)
         if Ax is not None:
@@ -199,9 +233,9 @@ class RansSolver:
         """Water and enclosed air (freesurface.py): the cells with a pressure unknown.
         With the plan's air "vented", water alone: enclosed air is held at p = 0."""
         V, Ax, Az = geometry
-        if self.plan.air == "vented":
+        if self.plan.air == Air.VENTED:
             return fs.water_mask(F, V)
-        return fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == "radiation")
+        return fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == Outlet.RADIATION)
 
     def gravity_share(self, F, V, cells):
         """Gravity's share per z-face: none in enclosed air (freesurface.weight_on_z_faces).
@@ -228,7 +262,7 @@ class RansSolver:
         gap under a box that reaches the water), so the water under it is pushed aside,
         not up into a cell that will have no room for it. Returns (V, Ax, Az)."""
         air = fs.water_mask(F, V) < 0.5
-        enclosed = fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == "radiation")  # either air mode
+        enclosed = fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == Outlet.RADIATION)  # either air mode
         vented = air & (enclosed < 0.5)  # not air trapped under the box
         closing = vented & (V_new < V - 1e-9)
         Az = Az.at[:, :-1].multiply(jnp.where(closing, 0.0, 1.0))
@@ -328,28 +362,51 @@ class RansSolver:
         phi, _ = solve(a, liq * rate, tol=self.tol, maxiter=400)  # W = -1: source = rate
         return box.forces(RHO_WATER * phi, s.body.z, rate)[0]
 
+    # -- one step: its stages (module docstring) -------------------------------------
+    @property
+    def stages(self) -> tuple[Stage, ...]:
+        return (Stage("geometry", self.start_geometry), Stage("turbulence", self.turbulence),
+                Stage("connectivity", self.connectivity), Stage("momentum", self.momentum),
+                Stage("pressure", self.pressure), Stage("vof", self.vof))
+
     def step(self, s: RansState, params) -> RansState:
-        dt, dx, dz = self.plan.dt, self.dx, self.dz
+        return run_stages(self.stages, s, params)
+
+    def start_geometry(self, s: RansState, params) -> StepWork:
+        """The step's work record: the cut cells of the box (at this member's size) at Z."""
+        return StepWork(s=s, geometry=self.geometry(s.body.z, None if self.box is None else self.box_at(params)))
+
+    def turbulence(self, wk: StepWork, params) -> StepWork:
+        k, eps, fx, fz = self.stresses(wk.s)
+        return wk._replace(k=k, eps=eps, fx=fx, fz=fz)
+
+    def connectivity(self, wk: StepWork, params) -> StepWork:
+        return wk._replace(predicted=self.predicted_cells(wk.s, params, wk.geometry))
+
+    def momentum(self, wk: StepWork, params) -> StepWork:
+        u, w = self.predictor(wk.s, params, wk.geometry, wk.predicted, wk.fx, wk.fz)
+        return wk._replace(u=u, w=w)
+
+    def pressure(self, wk: StepWork, params) -> StepWork:
+        """The projection; with a box, coupled to the box's motion (module docstring, step 3)."""
+        s = wk.s
+        if self.box is None:
+            u, w, phi, its = self.project(wk.u, wk.w, s.F, s.phi, liq=wk.predicted[1])
+            return wk._replace(u=u, w=w, phi=phi, phi1=s.phi1, its=its, body=s.body, forces=s.forces)
+        u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, wk.u, wk.w, params, wk.geometry,
+                                                                                wk.predicted)
+        return wk._replace(u=u, w=w, phi=phi, phi1=phi1, its=its, body=body, forces=forces, geometry=geometry,
+                           V_new=self.box_at(params).open_volume(body.z))
+
+    def vof(self, wk: StepWork, params) -> RansState:
+        """The fraction advected with the step's final velocities; the new state."""
+        s, dx, dz = wk.s, self.dx, self.dz
         box = None if self.box is None else self.box_at(params)
-        geometry = self.geometry(s.body.z, box)
-        with jax.named_scope("turbulence"):
-            k, eps, fx, fz = self.stresses(s)
-        with jax.named_scope("connectivity"):
-            predicted = self.predicted_cells(s, params, geometry)
-        with jax.named_scope("momentum"):
-            u, w = self.predictor(s, params, geometry, predicted, fx, fz)
-        with jax.named_scope("pressure"):
-            if self.box is None:
-                u, w, phi, its = self.project(u, w, s.F, s.phi, liq=predicted[1])
-                phi1, body, forces, V_new = s.phi1, s.body, s.forces, None
-            else:
-                u, w, phi, phi1, its, body, forces, geometry = self.coupled_projection(s, u, w, params, geometry, predicted)
-                V_new = box.open_volume(body.z)
-        with jax.named_scope("vof"):
-            F, clipped, out = self.advect_fraction(s, u, w, geometry, V_new, box)
-        return RansState(t=s.t + dt, u=u, w=w, F=F, phi=phi, parity=1 - s.parity, cg_iterations=its,
-                         clipped=s.clipped + clipped * dx * dz, outflow=s.outflow + out * dx * dz, k=k, eps=eps,
-                         body=body, forces=forces, phi1=phi1)
+        F, clipped, out = self.advect_fraction(s, wk.u, wk.w, wk.geometry, wk.V_new, box)
+        return RansState(t=s.t + self.plan.dt, u=wk.u, w=wk.w, F=F, phi=wk.phi, parity=1 - s.parity,
+                         cg_iterations=wk.its, clipped=s.clipped + clipped * dx * dz,
+                         outflow=s.outflow + out * dx * dz, k=wk.k, eps=wk.eps, body=wk.body, forces=wk.forces,
+                         phi1=wk.phi1)
 
     def advect_fraction(self, s: RansState, u, w, geometry, V_new, box):
         """(F, clipped, outflow) one step on: the VOF advection with the step's final
@@ -367,9 +424,9 @@ class RansSolver:
         adv_u, adv_w = advection(u0, w0, dx, dz)
         u = u0 + dt * (-adv_u + fx)
         w = w0 + dt * (-adv_w + fz - G * self.gravity_share(s.F, geometry[0], predicted[1]))
-        if self.plan.bottom == "smooth-wall":
+        if self.plan.bottom == Bottom.SMOOTH_WALL:
             u = u.at[:, 0].set(u[:, 0] / (1.0 + dt * bed_drag(u[:, 0], s.F[:, 0], dz, NU_WATER)))
-        if self.plan.outlet == "radiation":
+        if self.plan.outlet == Outlet.RADIATION:
             u = u.at[-1].set(self.radiate(s, params)[-1])
         return u, w
 
@@ -391,24 +448,9 @@ class RansSolver:
 
     def stresses(self, s: RansState):
         """(k, eps) advanced one step and the face forces div(sigma) of the viscous and
-        Reynolds stresses, sigma = 2 nu S - <u_i'u_j'>' (turbulence.py)."""
-        dx, dz = self.dx, self.dz
-        G = turb.velocity_gradient(s.u, s.w, dx, dz)
-        dudx, _, _, dwdz = G
-        shear_c = turb.corner_shear(s.u, s.w, dx, dz)
-        if not self.turbulent:
-            return s.k, s.eps, *turb.stress_divergence(2 * NU_WATER * dudx, 2 * NU_WATER * dwdz,
-                                                        NU_WATER * shear_c, dx, dz)
-        c = self.coefficients
-        nu_t_cap = turb.DIFFUSION_NUMBER * min(dx, dz) ** 2 / self.plan.dt
-        r_xx, r_zz, r_xz, nu_t = turb.reynolds_stress(s.k, s.eps, G, c, nu_t_cap=nu_t_cap)
-        nu_t = nu_t * jnp.clip(s.F, 0.0, 1.0)
-        k, eps = turb.transport(s.k, s.eps, s.u, s.w, s.F, G, (r_xx, r_zz, r_xz), nu_t, NU_WATER,
-                                self.plan.dt, dx, dz, c)
-        lin_xz = nu_t * (G[1] + G[2])  # linear part of r_xz, taken at the corners instead
-        s_xz_c = (NU_WATER + turb.to_corners(nu_t)) * shear_c - turb.to_corners(r_xz + lin_xz)
-        fx, fz = turb.stress_divergence(2 * NU_WATER * dudx - r_xx, 2 * NU_WATER * dwdz - r_zz, s_xz_c, dx, dz)
-        return k, eps, fx, fz
+        Reynolds stresses (turbulence.stresses; laminar: the viscous alone)."""
+        return turb.stresses(s.k, s.eps, s.u, s.w, s.F, NU_WATER, self.plan.dt, self.dx, self.dz,
+                             self.coefficients if self.turbulent else None)
 
     # -- what the driver reads -----------------------------------------------------
     def surface_height(self, F):
@@ -430,7 +472,7 @@ class RansSolver:
         volume of the air cells not connected to the top (freesurface.vented), kept or vented."""
         V, Ax, Az = self.geometry(s.body.z, None if self.box is None else self.box_at(params))
         water = fs.water_mask(s.F, V)
-        enclosed = fs.pressure_cells(s.F, V, Ax, Az, outlet_open=self.plan.outlet == "radiation") - water
+        enclosed = fs.pressure_cells(s.F, V, Ax, Az, outlet_open=self.plan.outlet == Outlet.RADIATION) - water
         room = 1.0 if V is None else V
         return jnp.sum(enclosed * jnp.maximum(room - s.F, 0.0)) * self.dx * self.dz
 

@@ -166,6 +166,25 @@ def transport(k, eps, u, w, F, G, r, nu_t, nu, dt, dx, dz, c: Coefficients):
     return jnp.maximum(k_new, K_MIN), jnp.maximum(e_new, EPS_MIN)
 
 
+def stresses(k, eps, u, w, F, nu, dt, dx, dz, c: Coefficients | None):
+    """(k, eps) advanced one step and the face forces div(sigma) of the viscous and Reynolds
+    stresses, sigma = 2 nu S - <u_i'u_j'>' (module docstring); c None: laminar, the viscous
+    stress alone and k, eps unchanged."""
+    G = velocity_gradient(u, w, dx, dz)
+    dudx, _, _, dwdz = G
+    shear_c = corner_shear(u, w, dx, dz)
+    if c is None:
+        return k, eps, *stress_divergence(2 * nu * dudx, 2 * nu * dwdz, nu * shear_c, dx, dz)
+    nu_t_cap = DIFFUSION_NUMBER * min(dx, dz) ** 2 / dt
+    r_xx, r_zz, r_xz, nu_t = reynolds_stress(k, eps, G, c, nu_t_cap=nu_t_cap)
+    nu_t = nu_t * jnp.clip(F, 0.0, 1.0)
+    k, eps = transport(k, eps, u, w, F, G, (r_xx, r_zz, r_xz), nu_t, nu, dt, dx, dz, c)
+    lin_xz = nu_t * (G[1] + G[2])  # linear part of r_xz, taken at the corners instead
+    s_xz_c = (nu + to_corners(nu_t)) * shear_c - to_corners(r_xz + lin_xz)
+    fx, fz = stress_divergence(2 * nu * dudx - r_xx, 2 * nu * dwdz - r_zz, s_xz_c, dx, dz)
+    return k, eps, fx, fz
+
+
 def stress_divergence(s_xx, s_zz, s_xz_c, dx, dz):
     """Face forces div(sigma) for the u (x-faces) and w (z-faces) momentum equations.
 

@@ -19,7 +19,7 @@ import math
 
 import jax.numpy as jnp
 
-KERNELS = ("johnson", "wendland")
+from ..choices import Kernel
 
 
 def _support(s):
@@ -52,8 +52,8 @@ def line_kernel(x, h):
 
 def kernel(name: str):
     """The kernel function called `name`."""
-    if name == "johnson":
+    if name == Kernel.JOHNSON:
         return johnson
-    if name == "wendland":
+    if name == Kernel.WENDLAND:
         return wendland
-    raise ValueError(f"sph_kernel = {name!r}: allowed {', '.join(KERNELS)}")
+    raise ValueError(f"sph_kernel = '{name}': allowed {', '.join(Kernel)}")

@@ -14,9 +14,13 @@ from __future__ import annotations
 
 import math
 
+from ..choices import Bottom, BoxMotion
 from ..errors import SceneError
 from ..scene import G
 
+TITLE = "SPH"  # the model's name in figures
+BOX_MOTIONS = (BoxMotion.DYNAMIC, BoxMotion.PRESCRIBED)
+FITTED = ("friction", "alpha")  # the parameters calibrate may fit (alpha: the artificial viscosity, Eq. 16)
 CFL_SPH = 0.2
 H_OVER_DP = 1.3  # smoothing length over particle spacing (sph/solver.py: why)
 
@@ -49,7 +53,7 @@ def discretise(scene, length: float, height: float, spacing: dict, u_max: float)
 
 def check_switches(fields: dict) -> None:
     """The grid's switches that the particles cannot honour."""
-    if fields.get("bottom", "free-slip") != "free-slip":
+    if fields.get("bottom", Bottom.FREE_SLIP) != Bottom.FREE_SLIP:
         raise SceneError("bottom", fields["bottom"], "free-slip for SPH (its walls are repellent lines, free slip)")
     if "air" in fields:
         raise SceneError("air", fields["air"], "not set for this solver: the grid alone has enclosed air to keep "

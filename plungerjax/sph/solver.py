@@ -1,6 +1,6 @@
 r"""The particle solver: one step of weakly compressible SPH with the box (docs/physics.md, "SPH model").
 
-Order of one step (named scopes):
+One step is its `stages` in order (protocol.run_stages: each a named scope):
 
 1. `neighbours`: when some water particle has moved half the skin since the last build
    (or the box has moved as far as the skin less the water's largest displacement), the
@@ -47,20 +47,23 @@ at run time by a guard.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..body import BodyModel, BodyState, FluidForce, body_init, body_step, prescribed_step, still_water_forces
+from ..body import BodyModel, BodyState, body_init, body_step, prescribed_step, still_water_forces
+from ..choices import BoxMotion
 from ..errors import SceneError
+from ..protocol import FluidForce, Guard, Observation, Stage, run_stages
 from ..scene import RHO_WATER, G
-from ..protocol import Guard, Observation
+from ..trajectory import Trajectory
 from .forces import Constants, Rates, boundary_range, boundary_sums, continuity, pressure, water_sums
 from .kernels import line_kernel
 from .neighbours import CellGrid, pair_list, sort_order
 from .particles import BOX, FLUID, WALL, Particles, initial_particles, tait_b
-from ..trajectory import Trajectory
 
 WINDOW_SAFETY = 1.6  # candidate window over the longest cell run of the initial water
 WINDOW_MULTIPLE = 8
@@ -157,6 +160,15 @@ class SphState(eqx.Module):
 _WATER = ("x", "z", "u", "w", "rho", "mass", "pid", "active")
 
 
+class SphWork(NamedTuple):
+    """What one step's stages hand on: the state with fresh lists, its rates, the box."""
+
+    s: SphState
+    r: Rates
+    body: BodyState | None = None
+    forces: jax.Array | None = None
+
+
 def _permute(s: SphState, order) -> SphState:
     return eqx.tree_at(lambda q: [getattr(q, n) for n in _WATER], s, [getattr(s, n)[order] for n in _WATER])
 
@@ -197,15 +209,17 @@ class SphSolver:
 
     def __init__(self, scene, plan, trajectory: Trajectory | None = None, members=()):
         """members: the scenes of a sweep's members (same plan; default: `scene` alone).
-        Their particles are padded to common counts (`Layout`); `init` takes a member's."""
+        The particles of each distinct member scene are laid out once and padded to common
+        counts (`Layout`); `member_inputs` holds each member's, and `init` takes one."""
         self.scene, self.plan = scene, plan
         dp, h = plan.dp, plan.h
         self.box = scene.box
         self.motion = plan.box_motion
-        if self.box is not None and self.motion == "prescribed" and trajectory is None:
+        if self.box is not None and self.motion == BoxMotion.PRESCRIBED and trajectory is None:
             raise SceneError("trajectory", None, "a time,z table (CSV or results file) for box_motion = 'prescribed'")
         self.trajectory = trajectory
-        parts = [initial_particles(s, plan.length, plan.height, dp, plan.c0) for s in (list(members) or [scene])]
+        distinct = list(dict.fromkeys(members or [scene]))  # scenes are frozen: equal geometry, one layout
+        parts = [initial_particles(s, plan.length, plan.height, dp, plan.c0) for s in distinct]
         self.particles = parts[0]
         n_wall = {int(np.sum(q.kind == WALL)) for q in parts}
         if len(n_wall) != 1:
@@ -213,6 +227,8 @@ class SphSolver:
         n_box = max(int(np.sum(q.kind == BOX)) for q in parts)
         self.n_water = max(q.n_fluid for q in parts)
         self.layouts = stack_layouts([layout(q, self.n_water, n_box) for q in parts])
+        which = np.array([distinct.index(m) for m in members], int)
+        self.member_inputs = jax.tree_util.tree_map(lambda a: a[which], self.layouts) if len(members) else None
         self.n_boundary = n_wall.pop() + n_box
         self.k = Constants(h=h, c0=plan.c0, B=tait_b(plan.c0), D=plan.u_max**2, r0=dp, spacing=0.5 * dp,
                            kernel=plan.sph_kernel, delta=plan.density_diffusion)
@@ -260,13 +276,14 @@ class SphSolver:
         return jax.tree_util.tree_map(lambda a: a[i], self.layouts)
 
     # -- state ---------------------------------------------------------------------
-    def init(self, params, layout: Layout | None = None) -> SphState:
-        """The state at t = 0 of the member with `layout` (default: the first)."""
+    def init(self, params, member: Layout | None = None) -> SphState:
+        """The state at t = 0 of the member laid out as `member` (a row of member_inputs;
+        default: the first scene's)."""
         dt = self.plan.dtype
-        lay = self.member_layout(0) if layout is None else layout
+        lay = self.member_layout(0) if member is None else member
         z0 = params.depth + params.start if self.box is not None else jnp.asarray(0.0)
         body = body_init(z0, dt)
-        if self.box is not None and self.motion == "prescribed":
+        if self.box is not None and self.motion == BoxMotion.PRESCRIBED:
             body = body_init(self.trajectory.at(jnp.zeros((), dt))[0], dt)
         f = lambda a: jnp.asarray(a, dt)
         n, zero = self.n_water, jnp.zeros(self.n_water, dt)
@@ -310,14 +327,12 @@ class SphSolver:
         in a vmapped sweep, every member's when any member's are: `any_member`)."""
         return jax.lax.cond(any_member(self.lists_stale(s)), self.rebuild, lambda q: q, s)
 
-    def rates(self, s: SphState, params):
-        """The state with fresh pair lists, and the rates."""
-        with jax.named_scope("neighbours"):
-            s = self.refresh(s)
-        with jax.named_scope("pair_sums"):
-            ax, az = self.water_rates(s, params)
-            wx, wz, fx, fz = self.boundary_rates(s)
-        return s, Rates(ax=ax + wx, az=az + wz, fx=fx, fz=fz)
+    def pair_sums(self, s: SphState, params) -> SphWork:
+        """The rates of the step (fresh lists): the water's accelerations and the forces on
+        the boundary particles."""
+        ax, az = self.water_rates(s, params)
+        wx, wz, fx, fz = self.boundary_rates(s)
+        return SphWork(s=s, r=Rates(ax=ax + wx, az=az + wz, fx=fx, fz=fz))
 
     def water_rates(self, s: SphState, params):
         """The water particles' accelerations from each other (ax, az): pressure, artificial
@@ -345,27 +360,39 @@ class SphSolver:
         if self.box is None:
             return s.body, s.forces
         force = self.box_force(s, r, params)
-        if self.motion == "prescribed":  # the grid's rule too (body.prescribed_step)
+        if self.motion == BoxMotion.PRESCRIBED:  # the grid's rule too (body.prescribed_step)
             body, f = prescribed_step(s.body, force, params, self.model, self.trajectory, self.plan.dt, t_new)
         else:
             body, f = body_step(s.body, force, params, self.model, self.plan.dt, t_new)
         return body, jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
 
+    # -- one step: its stages (module docstring) -------------------------------------
+    @property
+    def stages(self) -> tuple[Stage, ...]:
+        return (Stage("neighbours", lambda s, params: self.refresh(s)), Stage("pair_sums", self.pair_sums),
+                Stage("body", self.body), Stage("integrate", self.integrate))
+
     def step(self, s: SphState, params) -> SphState:
-        dt = self.plan.dt
-        n_new = s.n + 1
-        t_new = (n_new * dt).astype(s.t.dtype)
-        s, r = self.rates(s, params)
-        with jax.named_scope("body"):
-            body, forces = self.move_body(s, r, params, t_new)
-        with jax.named_scope("integrate"):
-            u = s.u + dt * r.ax
-            w = jnp.where(s.active, s.w + dt * (r.az - G), 0.0)  # padding: no pairs, no gravity
-            drho = self.density_rate(s, u, w)  # at the new velocities
+        return run_stages(self.stages, s, params)
+
+    def t_new(self, s: SphState):
+        return ((s.n + 1) * self.plan.dt).astype(s.t.dtype)
+
+    def body(self, wk: SphWork, params) -> SphWork:
+        body, forces = self.move_body(wk.s, wk.r, params, self.t_new(wk.s))
+        return wk._replace(body=body, forces=forces)
+
+    def integrate(self, wk: SphWork, params) -> SphState:
+        """Symplectic Euler (module docstring, step 4); the box particles moved rigidly."""
+        s, r, dt = wk.s, wk.r, self.plan.dt
+        u = s.u + dt * r.ax
+        w = jnp.where(s.active, s.w + dt * (r.az - G), 0.0)  # padding: no pairs, no gravity
+        drho = self.density_rate(s, u, w)  # at the new velocities
         a = jnp.max(jnp.where(s.active, jnp.sqrt(r.ax * r.ax + (r.az - G) ** 2), 0.0))
         return eqx.tree_at(lambda q: (q.t, q.n, q.x, q.z, q.u, q.w, q.rho, q.bz, q.body, q.forces, q.a_max), s,
-                           (t_new, n_new, s.x + dt * u, s.z + dt * w, u, w, s.rho + dt * drho,
-                            self.boundary_z(body.z, s.bz, s.bzrel), body, forces, jnp.maximum(s.a_max, a)))
+                           (self.t_new(s), s.n + 1, s.x + dt * u, s.z + dt * w, u, w, s.rho + dt * drho,
+                            self.boundary_z(wk.body.z, s.bz, s.bzrel), wk.body, wk.forces,
+                            jnp.maximum(s.a_max, a)))
 
     # -- what the driver reads -----------------------------------------------------
     def surface_height(self, s: SphState, x_at):
