@@ -103,8 +103,9 @@ class ProgressBar:
             return head + ("  compiling" if value < self.total else "")
         t1, v1 = self.start
         rate = (value - v1) / (now - t1) if now > t1 and value > v1 else None  # simulated s per wall s
-        eta = (self.total - value) / rate if rate else float("nan")
-        return head + f"  eta {eta:6.1f} s"
+        if not rate:  # the first chunk after the compile: no rate yet
+            return head + "  eta after the next output"
+        return head + f"  eta {(self.total - value) / rate:6.1f} s"
 
     def close(self) -> None:
         if self.shown and self.tty:

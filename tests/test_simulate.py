@@ -214,6 +214,7 @@ def test_progress_where_there_is_no_terminal_is_a_line_every_few_seconds(monkeyp
     lines = log.getvalue().splitlines()
     assert len(lines) == 4  # t = 0, 1 (30 s), 2 (40 s), 4 (the end); 1.1 and 1.2 within 5 s of a line
     assert "compiling" in lines[0] and "compiling" not in lines[1]
+    assert "eta after the next output" in lines[1] and "nan" not in log.getvalue()  # no rate yet: said, not NaN
     assert "eta   20.0 s" in lines[2]  # after the compile: 1 simulated s in 10 s, 2 s left
     assert lines[-1].startswith("100.0%")
 
