@@ -194,7 +194,9 @@ def steady_box_force(speed, t_end):
                    "(2026-12-24). Free-slip ghosts "
                    "(branch issue40-free-slip-ghosts) remove it and take the force deficit along a prescribed entry "
                    "from 5-6% to 3-4% below interFoam's, but shorten the small heave's period 5% (paper grid 0.772 -> "
-                   "0.732 s) and part the coarse grid's from it by 2.8%: not on main until that is understood")
+                   "0.732 s) and part the coarse grid's from it by 2.8%, all of it at the heave's one rising crossing "
+                   "of a face (the two heaves agree to 0.02 mm until then; the box then loses 4.4 mm/s in 0.02 s "
+                   "against 2.4 on main): not on main until that rising-crossing impulse (the xfail below) is fixed")
 def test_the_squeeze_flow_under_a_falling_box_keeps_its_speed_in_the_predictor():
     """A uniform flow (u, w) = (0.3, -0.37) m/s under Case I's box falling at 0.37 m/s, its bottom
     half-way through a row (coarse, float64): the momentum predictor's advection leaves the
