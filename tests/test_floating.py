@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import plungerjax as pj
+from plungerjax.errors import SimulationDiverged
 from plungerjax.heave import archimedes_bottom, floating_scene, heave_cycles
 from plungerjax.scene import RHO_WATER, G
 from plungerjax.simulate import run
@@ -165,6 +166,32 @@ def _settled_draft(solver, density, t_end=10.0, tail=2.0):
     draft = (level - np.asarray(obs.z))[-int(tail / plan.output_dt):]
     vol = np.asarray(obs.water_volume) + np.asarray(obs.diagnostics.get("outflow_volume", 0.0))
     return draft.mean() / (density / 1000 * 0.1) - 1, vol[-1] / vol[0] - 1
+
+
+@pytest.mark.slow  # fails at 2.48 s of 3 (~2.5 min here)
+@pytest.mark.xfail(strict=True, raises=SimulationDiverged, reason="open (#33): the box top rising through a grid face "
+                   "with a film of water on it (left there when the top went under at the impact) blows up: released "
+                   "2 cm above the water, a 900 kg/m^3 box 102.5 mm tall (its draft on the face at 30 mm, its top "
+                   "mid-row) stops on the CFL guard at 2.48 s (1.41 > 0.5), in the output interval where its top "
+                   "(129.73 mm at 2.44 s, rising 8.6 mm/s) crosses the face at 130 mm; the 100 mm box of the test "
+                   "above crosses its top and bottom faces together and survives (measured 2026-12-24). With the "
+                   "rising-crossing fix of branch issue33-rising-crossing the 100 mm box itself stops so at 8.66 s")
+def test_issue33_a_released_box_whose_top_is_off_the_faces_settles():
+    """As test_issue33_a_released_box_settles_at_its_draft (grid, 900 kg/m^3), with the box
+    102.5 mm tall in 122.25 mm of water (its draft still on the face at 30 mm): its top
+    crosses the faces on its own, not with the bottom. Over 3 s it must run to the end with
+    the mean of its last 0.5 s within 2% of the draft (the 100 mm box: 1.07 mm below, 1.2%;
+    measured 2026-12-24)."""
+    import dataclasses
+
+    density, height = 900.0, 0.1025
+    depth = 0.03 + density / RHO_WATER * height
+    scene = floating_scene(density, 0.02, depth, gauge=0.2, t_end=3.0)
+    scene = scene.replace(box=dataclasses.replace(scene.box, height=height))
+    plan = pj.plan(scene, "rans", friction_model="none")
+    _, obs, _ = run(get_solver("rans", scene, plan), scene.params().astype(jnp.float64), plan, progress=False)
+    tail = np.asarray(obs.z)[-int(0.5 / plan.output_dt):]
+    assert abs(tail.mean() - archimedes_bottom(density, depth, height)) < 0.02 * (depth - 0.03)
 
 
 SPH_DEEP = pytest.mark.xfail(strict=True, reason="measured (coarse, 10 s): the SPH box settles deep, 300 / 600 / "
