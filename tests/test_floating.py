@@ -174,7 +174,11 @@ def _settled_draft(solver, density, t_end=10.0, tail=2.0):
                    "2 cm above the water, a 900 kg/m^3 box 102.5 mm tall (its draft on the face at 30 mm, its top "
                    "mid-row) stops on the CFL guard at 2.48 s (1.41 > 0.5), in the output interval where its top "
                    "(129.73 mm at 2.44 s, rising 8.6 mm/s) crosses the face at 130 mm; the 100 mm box of the test "
-                   "above crosses its top and bottom faces together and survives (measured 2026-12-24). With the "
+                   "above crosses its top and bottom faces together and survives (measured 2026-12-24). Step by step: "
+                   "in the step the top passes 130 mm (129.9957 -> 130.0034 mm) the x-face at the box front (x = L) in "
+                   "the row the top closes, open 0.00086 of its height at the step's start, gets u = 44 m/s from the "
+                   "projection (0.54 m/s elsewhere): the sliver over the top has no merging (merge_slivers is the "
+                   "bottom's) and its tiny aperture carries what its pressure asks. With the "
                    "rising-crossing fix of branch issue33-rising-crossing the 100 mm box itself stops so at 8.66 s")
 def test_issue33_a_released_box_whose_top_is_off_the_faces_settles():
     """As test_issue33_a_released_box_settles_at_its_draft (grid, 900 kg/m^3), with the box
