@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 
 import plungerjax as pj
-from plungerjax.errors import SimulationDiverged
 from plungerjax.heave import archimedes_bottom, floating_scene, heave_cycles
 from plungerjax.scene import RHO_WATER, G
 from plungerjax.simulate import run
@@ -169,23 +168,18 @@ def _settled_draft(solver, density, t_end=10.0, tail=2.0):
 
 
 @pytest.mark.slow  # fails at 2.48 s of 3 (~2.5 min here)
-@pytest.mark.xfail(strict=True, raises=SimulationDiverged, reason="open (#33): the box top rising through a grid face "
-                   "with a film of water on it (left there when the top went under at the impact) blows up: released "
-                   "2 cm above the water, a 900 kg/m^3 box 102.5 mm tall (its draft on the face at 30 mm, its top "
-                   "mid-row) stops on the CFL guard at 2.48 s (1.41 > 0.5), in the output interval where its top "
-                   "(129.73 mm at 2.44 s, rising 8.6 mm/s) crosses the face at 130 mm; the 100 mm box of the test "
-                   "above crosses its top and bottom faces together and survives (measured 2026-12-24). Step by step: "
-                   "in the step the top passes 130 mm (129.9957 -> 130.0034 mm) the x-face at the box front (x = L) in "
-                   "the row the top closes, open 0.00086 of its height at the step's start, gets u = 44 m/s from the "
-                   "projection (0.54 m/s elsewhere): the sliver over the top has no merging (merge_slivers is the "
-                   "bottom's) and its tiny aperture carries what its pressure asks. With the "
-                   "rising-crossing fix of branch issue33-rising-crossing the 100 mm box itself stops so at 8.66 s")
 def test_issue33_a_released_box_whose_top_is_off_the_faces_settles():
     """As test_issue33_a_released_box_settles_at_its_draft (grid, 900 kg/m^3), with the box
     102.5 mm tall in 122.25 mm of water (its draft still on the face at 30 mm): its top
-    crosses the faces on its own, not with the bottom. Over 3 s it must run to the end with
-    the mean of its last 0.5 s within 2% of the draft (the 100 mm box: 1.07 mm below, 1.2%;
-    measured 2026-12-24)."""
+    crosses the faces on its own, not with the bottom, with a 2.3 mm film of water on it
+    (the top went 1 cm under at the impact). Over 3 s it must run to the end with the mean
+    of its last 0.5 s within 2% of the draft (the 100 mm box: 1.07 mm below, 1.2%).
+    Before RansSolver.closing_faces kept to the bottom's side it stopped on the CFL guard at
+    2.48 s (1.41 > 0.5): in the step the top passed 130 mm the film cells above it, air by
+    their fraction and closing, had the face under them shut, the sliver over the top (V
+    0.00086) could empty only through its side faces, and the projection drove it out at
+    44 m/s (pressure 1.2 MPa); the 100 mm box crosses top and bottom faces together and
+    survived (measured 2026-12-24)."""
     import dataclasses
 
     density, height = 900.0, 0.1025

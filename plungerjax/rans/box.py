@@ -81,6 +81,10 @@ class BoxGrid:
         b = jnp.clip(hi - lo, 0.0, self.dz) / self.dz
         return snap(b)
 
+    def under_middle(self, Z):
+        """(1, nz): the rows whose centre lies below the box's mid-height (its bottom's side)."""
+        return (self.z_lo + 0.5 * self.dz < Z + 0.5 * self.H)[None, :]
+
     def open_volume(self, Z):
         return 1.0 - self.a[:, None] * self.rows(Z)[None, :]
 

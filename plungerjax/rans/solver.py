@@ -257,14 +257,18 @@ class RansSolver:
         w = fs.extend(w - gz, kz)
         return self.walls(u, w, Ax, Az, W)
 
-    def closing_faces(self, F, V, V_new, Ax, Az):
-        """Close the z-face under an air cell the box is closing in this step (the air
-        gap under a box that reaches the water), so the water under it is pushed aside,
-        not up into a cell that will have no room for it. Returns (V, Ax, Az)."""
+    def closing_faces(self, F, V, V_new, Ax, Az, under):
+        """Close the z-face under an air cell the box's bottom is closing in this step (the
+        air gap under a box that reaches the water), so the water under it is pushed aside,
+        not up into a cell that will have no room for it. Returns (V, Ax, Az). under: the
+        rows below the box's mid-height (BoxGrid.under_middle): an air cell a rising top
+        closes from below keeps the face under it open, the face the top sweeps, through
+        which the sliver over the top empties (closed, its water had only the sliver's own
+        side faces, and a film on a rising top was driven out through them at 44 m/s)."""
         air = fs.water_mask(F, V) < 0.5
         enclosed = fs.pressure_cells(F, V, Ax, Az, outlet_open=self.plan.outlet == Outlet.RADIATION)  # either air mode
         vented = air & (enclosed < 0.5)  # not air trapped under the box
-        closing = vented & (V_new < V - 1e-9)
+        closing = vented & (V_new < V - 1e-9) & under
         Az = Az.at[:, :-1].multiply(jnp.where(closing, 0.0, 1.0))
         return V, Ax, Az
 
@@ -275,7 +279,8 @@ class RansSolver:
             return start_geometry, self.pressure_cells(s.F, start_geometry)
         box, Z_end = self.box_at(params), self.predicted_bottom(s)
         V, Ax0, Az0 = start_geometry
-        geometry = self.closing_faces(s.F, V, box.open_volume(Z_end), Ax0, box.faces_over_step(Az0, s.body.z, Z_end))
+        geometry = self.closing_faces(s.F, V, box.open_volume(Z_end), Ax0, box.faces_over_step(Az0, s.body.z, Z_end),
+                                      box.under_middle(s.body.z))
         return geometry, self.pressure_cells(s.F, geometry)
 
     def predicted_bottom(self, s: RansState):
@@ -296,7 +301,8 @@ class RansSolver:
         # exact open-volume change of the step, through the faces open over it
         V_new = box.open_volume(body.z)
         source = -(V_new - V) / dt
-        geometry = self.closing_faces(s.F, V, V_new, Ax0, box.faces_over_step(Az0, s.body.z, body.z))
+        geometry = self.closing_faces(s.F, V, V_new, Ax0, box.faces_over_step(Az0, s.body.z, body.z),
+                                      box.under_middle(s.body.z))
         phi_guess = phi0 + body.w * phi1
         u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=body.w)
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
