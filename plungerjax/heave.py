@@ -21,7 +21,7 @@ $$ M_a = \frac{\rho L^3}{3 (h - d)} . $$
 
 It neglects the flow outside the box's footprint (the wave it radiates, which also
 damps the heave), and the gap under the paper-sized box is not thin (0.6 L for 600 kg/m^3
-in 0.12 m): there the grid's converged period is 13% longer (tests/test_floating.py).
+in 0.12 m): there the grid's converged period is 16% longer (tests/test_floating.py).
 `benchmarks/floating.py` measures the period against it and against the grid's own
 pressure-impulse added mass (`RansSolver.added_mass`).
 

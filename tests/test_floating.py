@@ -89,7 +89,7 @@ def test_issue33_boxes_at_rest_at_their_drafts_stay_there_for_10_s():
         assert drift < 2e-4
 
 
-PAPER_GRID_HEAVE_PERIOD = 0.772  # [s] test_issue33_the_heave_period_is_converged (slow) measures it
+PAPER_GRID_HEAVE_PERIOD = 0.790  # [s] test_issue33_the_heave_period_is_converged (slow) measures it
 
 
 def small_heave(resolution):
@@ -113,14 +113,15 @@ def test_issue33_small_heave_decays_about_the_draft_at_the_converged_period():
     free surface held at p = 0, the infinite-frequency limit, at the release height: 0.639 s;
     the added mass grows as the frequency falls), the first three half-cycle amplitudes shrink, the
     mean of the last 0.5 s is within 2% of the draft of Z_A, and the water volume (outflow
-    included) is kept to 1e-5. Measured 2026-12-24: 0.782 s (paper grid 0.772), amplitudes
-    1.96, 0.79, 0.36 mm. The squeeze-flow estimate of heave.py (M_a = rho L^3 / (3 (h - d)),
-    0.682 s) leaves out the flow outside the gap (its gap is 0.6 L, not thin) and is 12%
-    short; the coarse grid gave 0.659 s while the water force dipped at every row crossing
-    (test_rans_box.py), its paper grid 0.780. Z_A is a coarse face and the box rises off it
-    every cycle: the step after, the fresh cell under the bottom still reads a one-step dip
-    (open, #33) whose size depends on where in the step the crossing falls; judging the swept
-    faces at Z + dt W instead of the free-fall prediction moved it and gave 0.595 s."""
+    included) is kept to 1e-5. Measured 2026-12-24: 0.787 s (paper grid 0.790), amplitudes
+    1.96, 0.88, 0.39 mm; interFoam on the same heave (benchmarks/interfoam_heave.py, 10 x 5
+    mm, a 1.6 m tank) 0.780 s, 1.92, 0.91, 0.36 mm. The squeeze-flow estimate of heave.py
+    (M_a = rho L^3 / (3 (h - d)), 0.682 s) leaves out the flow outside the gap (its gap is
+    0.6 L, not thin) and is 14% short. Z_A is a face of every preset and the box rises off it
+    every cycle: before the rising crossing gave the opening cell's volume change to the cell
+    below (BoxGrid.below_closed), the box lost 2.4 mm/s of its 10.5 mm/s in that step, and the
+    periods were 0.782 / 0.772 s (coarse / paper), the second half-cycle 0.79 / 0.67 mm; before
+    the swept-face apertures (falling crossings) the coarse grid gave 0.659 s."""
     from plungerjax.heave import heave_period
 
     d, depth = 600.0, 0.12
@@ -142,7 +143,8 @@ def test_issue33_small_heave_decays_about_the_draft_at_the_converged_period():
 def test_issue33_the_heave_period_is_converged():
     """The small heave's first period at the paper grid (5 x 2.5 mm) is
     PAPER_GRID_HEAVE_PERIOD (to 0.5%: the value the CI test above holds the coarse grid to)
-    and within 2% of the coarse grid's (10 x 5 mm). Measured 2026-12-24: 0.772 and 0.782 s."""
+    and within 2% of the coarse grid's (10 x 5 mm). Measured 2026-12-24: 0.7902 and 0.7866 s
+    (interFoam, 10 x 5 mm, 1.6 m tank: 0.7802 s; benchmarks/interfoam_heave.py)."""
     _, paper, *_ = small_heave("paper")
     _, coarse, *_ = small_heave("coarse")
     print(f"\nfirst period: paper grid {paper['periods'][0]:.4f} s, coarse {coarse['periods'][0]:.4f} s")

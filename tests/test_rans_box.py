@@ -196,7 +196,8 @@ def steady_box_force(speed, t_end):
                    "from 5-6% to 3-4% below interFoam's, but shorten the small heave's period 5% (paper grid 0.772 -> "
                    "0.732 s) and part the coarse grid's from it by 2.8%, all of it at the heave's one rising crossing "
                    "of a face (the two heaves agree to 0.02 mm until then; the box then loses 4.4 mm/s in 0.02 s "
-                   "against 2.4 on main): not on main until that rising-crossing impulse (the xfail below) is fixed")
+                   "against 2.4 on main before the rising-crossing fix; to be remeasured with it): not on main until "
+                   "the heave is judged again")
 def test_the_squeeze_flow_under_a_falling_box_keeps_its_speed_in_the_predictor():
     """A uniform flow (u, w) = (0.3, -0.37) m/s under Case I's box falling at 0.37 m/s, its bottom
     half-way through a row (coarse, float64): the momentum predictor's advection leaves the
@@ -257,16 +258,13 @@ def test_a_box_crossing_a_grid_row_feels_no_dip_in_the_water_force():
         assert lo - 0.01 * abs(lo) <= force[i] <= hi + 0.01 * abs(hi), (i, force[i - 1:i + 2])
 
 
-@pytest.mark.xfail(strict=True, reason="open (#33): the cell a rising bottom opens has no pressure unknown in the "
-                   "crossing step and stays empty; merge_slivers fills it without the flow and the next steps make "
-                   "the flow up with an impulse: +1772 then -1149 N/m between 21.8 and 21.5 (2026-12-24). Moving its "
-                   "volume change to the cell below and opening the face to the VOF for the part of the step after "
-                   "the bottom left it (d6e7144) removed it (20.3 / 20.0 / 17.7 / 15.8) but the 900 kg/m^3 floating "
-                   "box then diverged at 8.66 s (reverted in 459d56e)")
 def test_a_box_rising_off_a_grid_row_feels_no_impulse():
     """Driven up at 0.23 m/s (`steady_box_force`, 0.1 s): from one step to the next around
     each crossing (the crossing step and the two after) the force changes by less than one
-    row's buoyancy, rho g L dz (4.9 N/m), as it does within a row."""
+    row's buoyancy, rho g L dz (4.9 N/m), as it does within a row. Before the opening cell
+    gave its volume change to the open cell below (BoxGrid.below_closed, faces_for_flux) it
+    stayed empty in the crossing step and the next steps made the flow up with an impulse:
+    +1772 then -1149 N/m between 21.8 and 21.5."""
     z, force, crossing, plan = steady_box_force(0.23, 0.1)
     assert len(crossing) >= 3
     row_buoyancy = RHO_WATER * G * 0.1 * plan.dz

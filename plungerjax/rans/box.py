@@ -112,12 +112,27 @@ class BoxGrid:
         sliver, of order rho dz W (1 - fraction) / dt, that the force reads at every row
         crossing (docs/physics.md, "The box: cut cells"). A face inside the box at the start
         (one the box leaves) stays closed: the cell behind it has no pressure unknown."""
+        return jnp.minimum(Az, self._open_over_step(Az, Z, Z_end))
+
+    def faces_for_flux(self, Az, Z, Z_end):
+        """The z-face open fractions through which the step's velocities carry water (the
+        VOF): those of `faces_over_step`, and the face a rising bottom leaves, open for the
+        part of the step after it left (1 - a_i |[Z, Z_end] ∩ [z_f - H, z_f]| / |Z_end - Z|):
+        through it the water follows the bottom into the cell that opens above the face,
+        whose volume change the projections give the open cell below (`below_closed`: the
+        opening cell has no pressure unknown in this step)."""
+        left = self._open_over_step(Az, Z, Z_end)
+        bottom_side = (self.z_faces < jnp.minimum(Z, Z_end) + 0.5 * self.H)[None, :]
+        return jnp.where(bottom_side, left, jnp.minimum(Az, left))
+
+    def _open_over_step(self, Az, Z, Z_end):
+        """Each z-face's open fraction averaged over a linear motion Z -> Z_end (Az, the
+        start's, where the box barely moves)."""
         e = 1e-4 * self.dz
         lo, hi = jnp.minimum(Z, Z_end), jnp.maximum(Z, Z_end)
         span = jnp.where(hi - lo > e, hi - lo, 1.0)
         swept = jnp.clip(jnp.minimum(hi, self.z_faces) - jnp.maximum(lo, self.z_faces - self.H), 0.0, None) / span
-        inside = jnp.where(hi - lo > e, snap(swept), 0.0)
-        return jnp.minimum(Az, 1.0 - self.a[:, None] * inside[None, :])
+        return jnp.where(hi - lo > e, 1.0 - self.a[:, None] * snap(swept)[None, :], Az)
 
     def volume_rate(self, Z, Z_end):
         """dV/dZ (nx, nz): open-fraction change per metre the box rises, as the secant
@@ -176,9 +191,15 @@ class BoxGrid:
         step's start (V = 0: the bottom sits on its lower face and rises) moved to the
         open row below it, whose pressure the face then feels (the closed row holds no
         unknown: p = 0 there, and a box rising off a face felt no water under it)."""
-        closed = (rate > 0) & (V <= V_MIN)
-        moved = jnp.where(closed, rate, 0.0)
-        return rate - moved + jnp.pad(moved[:, 1:], ((0, 0), (0, 1)))
+        return self.below_closed(rate, rate, V)
+
+    @staticmethod
+    def below_closed(x, rate, V):
+        """x (nx, nz) with its values in bottom rows (rate = dV/dZ > 0) closed at the step's
+        start (V = 0) moved to the open row below: the row the bottom rises out of takes the
+        opening cell's share (its force reading, its volume source)."""
+        moved = jnp.where((rate > 0) & (V <= V_MIN), x, 0.0)
+        return x - moved + jnp.pad(moved[:, 1:], ((0, 0), (0, 1)))
 
     def hydrostatic_offset(self, Z, rate, gradient):
         r"""The vertical force [N/m] of the hydrostatic pressure between the cell centres

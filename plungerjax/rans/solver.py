@@ -298,15 +298,18 @@ class RansSolver:
         V, Ax0, Az0 = start_geometry
         force, phi0, phi1, its01 = self.fluid_force(s, u, w, params, start_geometry, predicted)
         body, f = self.move_body(s, force, params)
-        # exact open-volume change of the step, through the faces open over it
-        V_new = box.open_volume(body.z)
-        source = -(V_new - V) / dt
-        geometry = self.closing_faces(s.F, V, V_new, Ax0, box.faces_over_step(Az0, s.body.z, body.z),
-                                      box.under_middle(s.body.z))
+        # exact open-volume change of the step, through the faces open over it; a cell the
+        # rising bottom opens gives its share to the open cell below (BoxGrid.faces_for_flux)
+        Z, Z_new = s.body.z, body.z
+        V_new = box.open_volume(Z_new)
+        source = box.below_closed(-(V_new - V) / dt, box.volume_rate(Z, Z_new), V)
+        geometry = self.closing_faces(s.F, V, V_new, Ax0, box.faces_over_step(Az0, Z, Z_new), box.under_middle(Z))
         phi_guess = phi0 + body.w * phi1
         u, w, phi, i2 = self.project(u, w, s.F, phi_guess, geometry, source, W=body.w)
         forces = jnp.stack([f.fluid, f.friction, f.contact, f.normal]).astype(s.forces.dtype)
-        return u, w, phi, phi1, its01 + i2, body, forces, geometry
+        flux_geometry = self.closing_faces(s.F, V, V_new, Ax0, box.faces_for_flux(Az0, Z, Z_new),
+                                           box.under_middle(Z))
+        return u, w, phi, phi1, its01 + i2, body, forces, flux_geometry
 
     def fluid_force(self, s: RansState, u, w, params, start_geometry, predicted):
         """The fluid force on the box, affine in its new velocity W' (body.FluidForce), from
@@ -323,15 +326,15 @@ class RansSolver:
         a = fs.poisson_stencil(s.F, self.dx, self.dz, V=V, Ax=Ax, Az=Az, liq=water)
         rate = box.volume_rate(Z, self.predicted_bottom(s))  # dV/dZ; the source is -rate W' (Z' = Z + dt W')
         r0 = self.rhs(u, w, water, geometry)  # A phi = -div(A u*) + source
-        r1 = -water * rate
+        read = box.read_below_closed(rate, V)  # an opening bottom cell's share on the open one below
+        r1 = -water * read
         hierarchy = build_hierarchy(a)  # both solves share the operator: one preconditioner
         phi0, i0 = solve(a, r0, x0=s.phi, tol=self.tol, maxiter=200, hierarchy=hierarchy)
         phi1, i1 = solve(a, r1, x0=s.phi1, tol=self.tol, maxiter=200, hierarchy=hierarchy)
         to_p = RHO_WATER / dt
-        read = box.read_below_closed(rate, V)
         fz0, fx0 = box.forces(to_p * phi0, Z, read)
         fz0 = fz0 + box.hydrostatic_offset(Z, read, self.hydrostatic_gradient(s.F, V, water, read))
-        fz1, fx1 = box.forces(to_p * phi1, Z, rate)
+        fz1, fx1 = box.forces(to_p * phi1, Z, read)
         _, fx_hydro = still_water_forces(Z, params.depth, box.L, box.H)
         force = FluidForce(fz0=fz0, fz1=fz1, fx0=fx0, fx1=fx1, fx_hydro=fx_hydro)
         return force, phi0, phi1, (i0.iterations + i1.iterations).astype(jnp.int32)
