@@ -217,9 +217,10 @@ def test_a_step_is_its_named_stages(name):
     work = state
     for stage in solver.stages:
         work = jax.jit(stage.run)(work, params)
-    whole = jax.jit(solver.step)(state, params)
+    lowered = jax.jit(solver.step).lower(state, params)  # one compile serves both checks
+    whole = lowered.compile()(state, params)
     for a, b in zip(jax.tree_util.tree_leaves(work), jax.tree_util.tree_leaves(whole), strict=True):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
-    text = jax.jit(solver.step).lower(state, params).as_text(debug_info=True)
+    text = lowered.as_text(debug_info=True)
     for stage in solver.stages:
         assert f"/{stage.name}/" in text, stage.name
